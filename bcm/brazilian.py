@@ -1,0 +1,352 @@
+"""Brazilian test: a bonded-cell disk crushed between two rigid platens.
+
+Geometry: the disk polygon of a :class:`~bcm.tessellation.Tessellation`
+lies between a fixed bottom platen (a wall with normal +y through the
+polygon's lowest point) and a top platen (normal -y through its highest
+point); with ``pole="flat"`` both platens touch a flat side of width
+π d / boundary_sides, so the pole cells carry two contact points each
+(this blocks the zero-cost spin mechanism of μs = 0; see README).
+
+Loading (``loading``):
+
+* ``"spring"`` (default, determinate): the top platen (mass
+  ``platen_mass_ratio`` × disk mass, only its y motion free) is tied by a
+  linear spring to a driver moving down at constant speed. The spring is the
+  loading frame's compliance; it is an explicit physical parameter set by
+  ``spring_period`` (period of the platen mass on the spring, in time
+  steps). The driver speed is set so that, while the disk is rigid, the
+  platen force grows by ``load_step`` × σc d per step. The peak is then the
+  spring force at which the cells first form a mechanism, independent of the
+  solver's sweep cap once converged, and insensitive to the stiffness.
+* ``"velocity"``: the paper's plain mode — the top platen moves down by
+  ``strain_step`` × d per step. With rigid cells the force is whatever the
+  solver's finite iterations produce, so σp depends on tolerance, sweep cap
+  and step (see the accuracy report); kept for comparison.
+
+Strain ε = N δy / d with δy the driver's (or platen's) displacement per step.
+Stresses (compression positive, Pa), all recorded every step:
+
+* ``sigma_F = F / d``, F the mean of the two platens' normal forces (Eq. 1);
+  the figures use this measure;
+* ``sigma_contacts = (1/S) Σ f_y ℓ_y`` over inter-cell contacts (branch vector
+  between centroids) and platen contacts (arm from the cell centroid to the
+  contact point): in a quasi-static state it equals F·d/S exactly, i.e.
+  ``sigma_F · d²/S`` (S the polygon area);
+* ``sigma_cells``: the paper's Eq. 2 sum over inter-cell contacts only; it
+  differs from ``sigma_contacts`` by a rim term of relative order d0/d.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+import pandas as pd
+
+from . import __version__
+from .scenes import Control, InputError, Material, Scene, SolverSettings, Wall, _finite_number, _require
+from .simulation import Simulation
+
+
+@dataclass
+class CrushParams:
+    """Parameters of a Brazilian crush (SI units). See module docstring."""
+
+    sigma_c: float = 1e7  # Pa, tensile strength of a side
+    mu_s: float = 0.3  # friction of bonded and broken sides
+    platen_friction: float = 0.3  # platen–cell friction (not given by the paper)
+    density: float = 2500.0  # kg/m³ of the cells
+    loading: str = "spring"  # "spring" | "velocity"
+    load_step: float = 2e-3  # spring: Δ(F/d)/σc per step while the disk is rigid
+    strain_step: float = 2e-5  # velocity: platen displacement per step / d
+    spring_period: float = 40.0  # steps per oscillation period of the platen on the spring
+    platen_mass_ratio: float = 1.0  # platen mass / disk mass
+    dt: float | None = None  # s; default dt_factor · d0 · sqrt(density/σc)
+    dt_factor: float = 0.01
+    break_velocity_factor: float = 0.3  # break speed / driver speed
+    tol: float = 1e-6
+    norm: str = "bound"
+    max_sweeps: int = 20000
+    check_every: int = 10
+    strict: bool = False
+    alert_factor: float = 0.05  # alert distance / d0
+    stop_fraction: float = 0.3  # stop once σ_F < stop_fraction · peak and the bond graph split
+    full_curve: bool = False  # run to max_strain instead of stopping after failure
+    max_strain: float = 0.05  # end of a full curve (and of any velocity-mode run)
+    max_stress_ratio: float = 30.0  # spring mode: give up when the spring force exceeds this × σc d
+    max_steps: int = 200000
+    snapshots: bool = False  # record the contact network at the peak and just before rupture
+
+    def validate(self):
+        _finite_number("sigma_c", self.sigma_c, lo=0.0, lo_open=True)
+        _finite_number("mu_s", self.mu_s, lo=0.0)
+        _finite_number("platen_friction", self.platen_friction, lo=0.0)
+        _finite_number("density", self.density, lo=0.0, lo_open=True)
+        _require(self.loading in ("spring", "velocity"), f"loading must be 'spring' or 'velocity', got {self.loading!r}")
+        _finite_number("load_step", self.load_step, lo=0.0, hi=0.5, lo_open=True)
+        _finite_number("strain_step", self.strain_step, lo=0.0, hi=0.01, lo_open=True)
+        _finite_number("spring_period", self.spring_period, lo=2.0)
+        _finite_number("platen_mass_ratio", self.platen_mass_ratio, lo=0.0, lo_open=True)
+        _finite_number("dt", self.dt, lo=0.0, lo_open=True, allow_none=True)
+        _finite_number("dt_factor", self.dt_factor, lo=0.0, lo_open=True)
+        _finite_number("break_velocity_factor", self.break_velocity_factor, lo=0.0, lo_open=True)
+        _finite_number("alert_factor", self.alert_factor, lo=0.0, lo_open=True)
+        _finite_number("stop_fraction", self.stop_fraction, lo=0.0, hi=1.0, lo_open=True)
+        _finite_number("max_strain", self.max_strain, lo=0.0, lo_open=True)
+        _finite_number("max_stress_ratio", self.max_stress_ratio, lo=0.0, lo_open=True)
+        _require(isinstance(self.max_steps, (int, np.integer)) and self.max_steps >= 1, f"max_steps must be an integer >= 1, got {self.max_steps!r}")
+        SolverSettings(dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every).validate()
+
+    @classmethod
+    def names(cls):
+        return [f.name for f in fields(cls)]
+
+
+@dataclass
+class CrushResult:
+    series: pd.DataFrame
+    summary: dict
+    network: pd.DataFrame | None
+    bonds: pd.DataFrame
+
+
+def build(tess, params: CrushParams):
+    """Scene and loading constants for a crush of ``tess`` (validated)."""
+    params.validate()
+    d = float(tess.params["d"])
+    d0 = float(tess.params["d0"])
+    polys = [tess.cell_vertices(c) for c in range(tess.n_cells)]
+    S = float(np.sum(tess.areas()))
+    rho = params.density
+    dt = params.dt if params.dt is not None else params.dt_factor * d0 * math.sqrt(rho / params.sigma_c)
+    ytop = float(tess.boundary[:, 1].max())
+    ybot = float(tess.boundary[:, 1].min())
+    m_disk = rho * S
+    m_p = params.platen_mass_ratio * m_disk
+    if params.loading == "spring":
+        k = m_p * (2.0 * math.pi / (params.spring_period * dt)) ** 2
+        v_d = params.load_step * params.sigma_c * d / (k * dt)
+        top = Wall((0.0, ytop), (0.0, -1.0), params.platen_friction, Control("spring", dof="y", stiffness=k, driver_velocity=-v_d), mass=m_p)
+    else:
+        k = 0.0
+        v_d = params.strain_step * d / dt
+        top = Wall((0.0, ytop), (0.0, -1.0), params.platen_friction, Control("velocity", velocity=(0.0, -v_d, 0.0)))
+    bottom = Wall((0.0, ybot), (0.0, 1.0), params.platen_friction, Control("fixed"))
+    vbreak = params.break_velocity_factor * v_d
+    sides = tess.sides
+    scene = Scene(
+        polygons=polys,
+        material=Material(params.sigma_c, params.mu_s),
+        solver=SolverSettings(
+            dt=dt, tol=params.tol, max_sweeps=params.max_sweeps, check_every=params.check_every, norm=params.norm,
+            strict=params.strict, alert=params.alert_factor * d0, break_velocity=vbreak, vscale=1e-3 * vbreak,
+        ),
+        walls=[bottom, top],
+        density=rho,
+        bond_sides=(sides.cell_i, sides.cell_j, sides.p0, sides.p1),
+        steps=params.max_steps,
+    )
+    consts = dict(d=d, d0=d0, S=S, dt=dt, stiffness=k, driver_velocity=v_d, platen_mass=m_p, disk_mass=m_disk,
+                  break_velocity=vbreak, platen_gap=ytop - ybot)
+    return scene, consts
+
+
+def stresses(sim: Simulation, S: float):
+    """(sigma_contacts, sigma_cells) in Pa, compression positive, at the last step."""
+    P, X = sim.element_impulses()
+    ne = sim.ne
+    a = sim.ea[:ne]
+    b = sim.eb[:ne]
+    wall = sim.is_wall[a]
+    pos = sim.pos_m
+    Py = P[:, :, 1].sum(axis=1)
+    # inter-cell: branch vector between centroids times the force on b
+    branch_y = pos[b, 1] - pos[a, 1]
+    inter = float(np.sum((branch_y * Py)[~wall]))
+    # platen contacts: arm from the cell's centroid to the contact point
+    arm_y = X[:, :, 1] - pos[b, 1][:, None]
+    rim = float(np.sum((arm_y * P[:, :, 1]).sum(axis=1)[wall]))
+    h = sim.s.dt
+    return (inter - rim) / (S * h), inter / (S * h)
+
+
+def _snapshot(sim: Simulation, label: str, step: int):
+    ne = sim.ne
+    h = sim.s.dt
+    a = sim.ea[:ne].copy()
+    b = sim.eb[:ne].copy()
+    bond = sim.bond_of[:ne].copy()
+    nw = sim.is_wall[a]
+    npoly = len(sim.polys)
+    kind = np.where(bond >= 0, "bond", np.where(nw, "platen", "contact"))
+    fc = np.where(bond >= 0, sim.coh[:ne] / h, 0.0)
+    fn1 = sim.r[:ne, 0] / h
+    fn2 = np.where(sim.npts[:ne] == 2, sim.r[:ne, 1] / h, 0.0)
+    ft = sim.r[:ne, 2] / h
+    crit_n = (bond >= 0) & ((fn1 + fc <= 1e-6 * fc) | (fn2 + fc <= 1e-6 * fc))
+    crit_t = (bond >= 0) & (np.abs(ft) >= sim.mu[:ne] * (fn1 + fn2 + 2 * fc) * (1 - 1e-6))
+    return pd.DataFrame(
+        dict(
+            snapshot=label, step=step, kind=kind, cell_a=np.where(nw, -1, a), cell_b=b,
+            platen=np.where(nw, np.where(a == npoly, "bottom", "top"), ""), npts=sim.npts[:ne].copy(),
+            x1=sim.pts[:ne, 0, 0], y1=sim.pts[:ne, 0, 1], x2=sim.pts[:ne, 1, 0], y2=sim.pts[:ne, 1, 1],
+            nx=sim.J[:ne, 0, 0], ny=sim.J[:ne, 0, 1], fn1=fn1, fn2=fn2, ft=ft, f_c=fc, bond=bond,
+            critical_tension=crit_n, critical_shear=crit_t,
+            xa=np.where(nw, np.nan, sim.pos_m[a, 0]), ya=np.where(nw, np.nan, sim.pos_m[a, 1]),
+            xb=sim.pos_m[b, 0], yb=sim.pos_m[b, 1],
+        )
+    )
+
+
+class _Progress:
+    """One status line on stderr, refreshed at most every ``every`` seconds."""
+
+    def __init__(self, enabled: bool, every: float = 0.5):
+        self.enabled = enabled and sys.stderr is not None
+        self.every = every
+        self.last = 0.0
+
+    def show(self, text: str, force: bool = False):
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if force or now - self.last >= self.every:
+            sys.stderr.write("\r" + text[:120].ljust(120))
+            sys.stderr.flush()
+            self.last = now
+
+    def close(self):
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def crush(tess, params: CrushParams | None = None, *, progress: bool = False) -> CrushResult:
+    """Run a Brazilian test on ``tess``. Returns series, summary, network and bond table."""
+    params = params or CrushParams()
+    scene, k = build(tess, params)
+    sim = scene.compile()
+    d, S, dt = k["d"], k["S"], k["dt"]
+    sc = params.sigma_c
+    top, bottom = sim.walls[1], sim.walls[0]
+    rows = []
+    peak, peak_step = -np.inf, -1
+    snap_peak = None
+    snap_prev = None
+    snap_pre = None
+    status = "max_steps"
+    t_start = time.perf_counter()
+    work = 0.0
+    y_top0 = float(sim.pos[top, 1])
+    bar = _Progress(progress)
+    ncomp_prev = sim.n_components
+    for n in range(params.max_steps):
+        y_before = float(sim.pos[top, 1])
+        info = sim.step()
+        f_top = -sim.wall_force(top)[1]  # compressive force pushed down on the disk
+        f_bot = sim.wall_force(bottom)[1]
+        F = 0.5 * (f_top + f_bot)
+        s_cont, s_cells = stresses(sim, S)
+        dy = y_before - float(sim.pos[top, 1])
+        work += f_top * dy
+        t = sim.t
+        if params.loading == "spring":
+            driver = k["driver_velocity"] * t
+            f_spring = k["stiffness"] * (driver - (y_top0 - float(sim.pos[top, 1])))
+        else:
+            driver = k["driver_velocity"] * t
+            f_spring = np.nan
+        row = dict(
+            step=info.step, time=t, strain=driver / d, strain_platen=(y_top0 - float(sim.pos[top, 1])) / d,
+            sigma_F=F / d, sigma_top=f_top / d, sigma_bottom=f_bot / d, sigma_contacts=s_cont, sigma_cells=s_cells,
+            sigma_spring=f_spring / d, broken=int(np.sum(~sim.bond_intact)), broken_now=info.n_broken_now,
+            components=sim.n_components, sweeps=info.sweeps, residual=info.residual,
+            error_estimate=info.error_estimate, converged=info.converged, contacts=info.n_elements,
+            kinetic_energy=sim.kinetic_energy(), work=work, wall_time=info.wall_time,
+        )
+        rows.append(row)
+        if params.snapshots:
+            if sim.n_components > 1 and ncomp_prev == 1 and snap_pre is None and snap_prev is not None:
+                snap_pre = snap_prev
+            snap_prev = (_snapshot(sim, "pre_rupture", info.step))
+        if F / d > peak:
+            peak, peak_step = F / d, info.step
+            if params.snapshots:
+                snap_peak = snap_prev.assign(snapshot="peak")
+        ncomp_prev = sim.n_components
+        bar.show(
+            f"step {info.step:6d}  eps={row['strain']:.3e}  sigma/sigma_c={F / d / sc:7.4f}  peak={peak / sc:7.4f}  "
+            f"sweeps={info.sweeps:5d}  broken={row['broken']}"
+        )
+        if not params.full_curve and sim.n_components > 1 and F / d < params.stop_fraction * peak:
+            status = "failed"
+            break
+        if row["strain"] >= params.max_strain:
+            status = "failed" if sim.n_components > 1 else "max_strain"
+            break
+        if params.loading == "spring" and f_spring / d > params.max_stress_ratio * sc:
+            status = "no_failure"
+            break
+    bar.close()
+    wall = time.perf_counter() - t_start
+    series = pd.DataFrame(rows)
+    summary = _summary(tess, params, k, sim, series, peak_step, status, wall)
+    network = None
+    if params.snapshots:
+        parts = [x for x in (snap_peak, snap_pre) if x is not None]
+        network = pd.concat(parts, ignore_index=True) if parts else None
+    bonds = pd.DataFrame(
+        dict(bond=np.arange(sim.n_bonds), cell_i=sim.bond_a, cell_j=sim.bond_b, length=sim.bond_length,
+             intact=sim.bond_intact, break_step=sim.bond_break_step,
+             break_mode=np.array(["", "tension", "shear"])[sim.bond_break_mode])
+    )
+    return CrushResult(series, summary, network, bonds)
+
+
+def _summary(tess, params, k, sim, series, peak_step, status, wall):
+    import numba
+
+    pre = series[series.step <= peak_step] if peak_step >= 0 else series
+    ipk_c = int(series.sigma_contacts.idxmax()) if len(series) else 0
+    sc = params.sigma_c
+    peak = series.loc[series.step == peak_step].iloc[0] if peak_step >= 0 else None
+    out = dict(
+        status=status,
+        sigma_p=float(peak.sigma_F) if peak is not None else float("nan"),
+        sigma_p_over_sigma_c=float(peak.sigma_F) / sc if peak is not None else float("nan"),
+        strain_at_peak=float(peak.strain) if peak is not None else float("nan"),
+        sigma_p_contacts=float(series.sigma_contacts.iloc[ipk_c]),
+        strain_at_peak_contacts=float(series.strain.iloc[ipk_c]),
+        sigma_p_cells=float(series.sigma_cells.max()),
+        contacts_to_F_ratio_at_peak=float(peak.sigma_contacts / peak.sigma_F) if peak is not None and peak.sigma_F > 0 else float("nan"),
+        d2_over_S=k["d"] ** 2 / k["S"],
+        peak_step=int(peak_step),
+        n_steps=int(len(series)),
+        bonds=int(sim.n_bonds),
+        broken_bonds=int(np.sum(~sim.bond_intact)),
+        broken_bonds_at_peak=int(peak.broken) if peak is not None else 0,
+        fragments=int(sim.fragments()),
+        fragments_2plus_cells=int(sim.fragments(min_cells=2)),
+        nonconverged_steps=int((~series.converged).sum()),
+        nonconverged_steps_to_peak=int((~pre.converged).sum()),
+        total_sweeps=int(series.sweeps.sum()),
+        max_sweeps_in_a_step=int(series.sweeps.max()),
+        max_error_estimate_to_peak=float(pre.error_estimate.replace(np.inf, np.nan).max()) if len(pre) else float("nan"),
+        error_estimate_at_peak=float(peak.error_estimate) if peak is not None else float("nan"),
+        max_kinetic_energy=float(series.kinetic_energy.max()),
+        wall_time=float(wall),
+        solve_time=float(series.wall_time.sum()),
+        n_cells=int(tess.n_cells),
+        tessellation=dict(tess.params),
+        params=asdict(params),
+        derived={k2: float(v) for k2, v in k.items()},
+        version=__version__,
+        numba_version=numba.__version__,
+        numpy_version=np.__version__,
+    )
+    return out
+
+
+__all__ = ["CrushParams", "CrushResult", "crush", "build", "stresses", "InputError"]

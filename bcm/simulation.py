@@ -1,0 +1,319 @@
+"""Moreau–Jean time stepping of a compiled scene.
+
+One step of length h with the θ-method (θ = 0.5 by default):
+
+1. predicted configuration ``q_m = q + (1-θ) h v`` — contacts are detected
+   and their geometry (points, normals, gaps) evaluated there (as in LMGC90);
+2. free velocity ``v_free = v + h M⁻¹ F_ext`` (no gravity term when there is
+   none); imposed degrees of freedom take their imposed velocity; a
+   degree of freedom tied to a driver by a spring of stiffness k is treated
+   implicitly: its effective mass is ``m + k θ² h²``;
+3. NLGS for the end-of-step velocity ``v = v_free + M⁻¹ H r`` with warm
+   start (bonds from their own history, other contacts matched by key);
+4. bonds whose side is at a threshold *and* actually opens or slides faster
+   than ``break_velocity`` lose their cohesion (irreversibly);
+5. ``q ← q + h ((1-θ) v_old + θ v)``.
+
+Bond-breaking rule (side level, as in the paper): a side is critical when
+a point's normal impulse sits at the tensile limit ``-f_c h`` (f_c = σc L/2)
+or when the side's total tangential impulse sits at ``μs (f1n + f2n + 2 f_c) h``.
+A critical side keeps its cohesion — and so holds its force — until the
+side opens (normal velocity at a critical point > break_velocity) or slides
+(tangential velocity of a shear-critical side > break_velocity). Then the
+pair's bond is broken for good; the two cells interact from the next step
+on through ordinary detected contacts (unilateral, Coulomb friction μs).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from . import contacts as ct
+from .solver import _rel_vel, apply_impulse, nlgs
+
+
+class SimulationError(RuntimeError):
+    """Raised on non-finite state or (in strict mode) a non-converged step."""
+
+
+@njit(cache=True)
+def free_velocity(vel, inv_m0, imposed, v_imposed, f_ext, has_force, h, theta, t, sp_body, sp_dof, sp_k, sp_x0, sp_v, pos, ang, out_v, out_inv_m):
+    nb = vel.shape[0]
+    for b in range(nb):
+        for d in range(3):
+            out_inv_m[b, d] = inv_m0[b, d]
+            if imposed[b, d]:
+                out_v[b, d] = v_imposed[b, d]
+            elif has_force:
+                out_v[b, d] = vel[b, d] + h * inv_m0[b, d] * f_ext[b, d]
+            else:
+                out_v[b, d] = vel[b, d]
+    for s in range(sp_body.shape[0]):
+        b = sp_body[s]
+        d = sp_dof[s]
+        m = 1.0 / inv_m0[b, d]
+        k = sp_k[s]
+        q = pos[b, d] if d < 2 else ang[b]
+        xd = sp_x0[s] + sp_v[s] * (t + theta * h)
+        meff = m + k * theta * theta * h * h
+        mom = m * vel[b, d] + h * f_ext[b, d] + h * k * (xd - q - theta * (1.0 - theta) * h * vel[b, d])
+        out_v[b, d] = mom / meff
+        out_inv_m[b, d] = 1.0 / meff
+
+
+@njit(cache=True)
+def gap_terms(ne, npts, gap, h, theta, gv):
+    for e in range(ne):
+        for p in range(2):
+            g = gap[e, p] if p < npts[e] else 0.0
+            gv[e, p] = max(g, 0.0) / (theta * h)
+
+
+@njit(cache=True)
+def apply_all(ne, ea, eb, J, r, vel, inv_m):
+    for e in range(ne):
+        apply_impulse(J, e, ea[e], eb[e], r[e, 0], r[e, 1], r[e, 2], vel, inv_m)
+
+
+@njit(cache=True)
+def detect_breaks(ne, ea, eb, npts, J, r, coh, mu, bond_of, vel, vbreak, out_bond, out_mode):
+    """Bonds to break: critical side that opens or slides. Returns how many."""
+    nbrk = 0
+    for e in range(ne):
+        i = bond_of[e]
+        if i < 0:
+            continue
+        a = ea[e]
+        b = eb[e]
+        c = coh[e]
+        mode = 0
+        for p in range(2):
+            if r[e, p] + c <= 1e-9 * (abs(r[e, p]) + c) and _rel_vel(J, e, p, vel, a, b) > vbreak:
+                mode = 1
+        nn = r[e, 0] + r[e, 1] + 2.0 * c
+        if mode == 0 and abs(r[e, 2]) >= mu[e] * nn - 1e-9 * (abs(r[e, 2]) + mu[e] * abs(nn)):
+            if abs(_rel_vel(J, e, 2, vel, a, b)) > vbreak:
+                mode = 2
+        if mode > 0:
+            out_bond[nbrk] = i
+            out_mode[nbrk] = mode
+            nbrk += 1
+    return nbrk
+
+
+@dataclass
+class StepInfo:
+    """Per-step solver record."""
+
+    step: int
+    sweeps: int
+    residual: float  # Quad norm of the last sweep
+    error_estimate: float  # Q/(1-ρ) (norm="bound") or Q (norm="quad")
+    converged: bool
+    n_elements: int
+    n_broken_now: int
+    wall_time: float
+
+
+class Simulation:
+    """A compiled scene advanced by Moreau–Jean steps.
+
+    Built by :meth:`bcm.scenes.Scene.compile`; holds plain NumPy arrays
+    (structure of arrays) that the Numba kernels update in place.
+    """
+
+    def __init__(self, arrays: dict, settings):
+        self.s = settings
+        for name, value in arrays.items():
+            setattr(self, name, value)
+        nb = self.pos.shape[0]
+        self.nb = nb
+        self.t = 0.0
+        self.step_index = 0
+        self.has_force = bool(np.any(self.f_ext != 0.0))
+        self.bond_r = np.zeros((self.n_bonds, 3))
+        self.bond_intact = np.ones(self.n_bonds, dtype=np.bool_)
+        self.bond_break_step = np.full(self.n_bonds, -1, dtype=np.int64)
+        self.bond_break_mode = np.zeros(self.n_bonds, dtype=np.int64)
+        self.prev_key = np.empty(0, dtype=np.int64)
+        self.prev_r = np.empty((0, 3))
+        self._alloc(max(16, 2 * self.n_bonds + 4 * len(self.polys) + 64))
+        self.wv = np.empty_like(self.lverts)
+        self.vfree = np.empty_like(self.vel)
+        self.inv_m = np.empty_like(self.inv_m0)
+        self.n_components = self._components()
+        self.detect_polygons = self.always_detect or self.n_components > 1
+        self.ne = 0
+
+    # -- storage --------------------------------------------------------
+    def _alloc(self, cap):
+        self.cap = cap
+        self.ea = np.zeros(cap, dtype=np.int64)
+        self.eb = np.zeros(cap, dtype=np.int64)
+        self.npts = np.ones(cap, dtype=np.int64)
+        self.J = np.zeros((cap, 3, 4))
+        self.W = np.zeros((cap, 3, 3))
+        self.gap = np.zeros((cap, 2))
+        self.gv = np.zeros((cap, 2))
+        self.pts = np.zeros((cap, 2, 2))
+        self.key = np.zeros(cap, dtype=np.int64)
+        self.bond_of = np.full(cap, -1, dtype=np.int64)
+        self.r = np.zeros((cap, 3))
+        self.coh = np.zeros(cap)
+        self.mu = np.zeros(cap)
+        self.order = np.arange(cap, dtype=np.int64)
+
+    def _components(self):
+        """Connected components of the polygons under intact bonds."""
+        n = self.nb
+        keep = self.bond_intact
+        g = coo_matrix((np.ones(int(keep.sum())), (self.bond_a[keep], self.bond_b[keep])), shape=(n, n))
+        ncomp, labels = connected_components(g, directed=False)
+        self.labels = labels
+        # walls are isolated nodes: count polygon components only
+        return len(np.unique(labels[self.polys]))
+
+    # -- one step -------------------------------------------------------
+    def _build(self, pos_m, ang_m):
+        s = self.s
+        ct.world_vertices(pos_m, ang_m, self.vstart, self.lverts, self.wv)
+        while True:
+            args = (self.ea, self.eb, self.npts, self.J, self.gap, self.pts, self.key, self.bond_of)
+            ne = ct.bond_elements(
+                self.n_bonds, self.bond_a, self.bond_b, self.bond_la, self.bond_lb, self.bond_ln, self.bond_intact,
+                pos_m, ang_m, 0, *args,
+            )
+            nbe = ne
+            ne = ct.wall_elements(self.walls, self.wall_normal, self.polys, self.radius, self.vstart, self.wv, pos_m, s.alert, ne, self.cap, *args)
+            if ne >= 0 and self.detect_polygons:
+                ne = ct.polygon_elements(
+                    self.polys, self.radius, self.vstart, self.wv, pos_m, s.alert, self.adj_start, self.adj_body,
+                    self.adj_bond, self.bond_intact, ne, self.cap, *args,
+                )
+            if ne >= 0:
+                break
+            self._alloc(2 * self.cap)
+        self.ne = ne
+        self.n_bond_elements = nbe
+        # material per element
+        self.coh[:nbe] = self.bond_fc[self.bond_of[:nbe]] * s.dt
+        self.coh[nbe:ne] = 0.0
+        self.mu[:nbe] = self.mu_s
+        isw = self.is_wall[self.ea[nbe:ne]]
+        self.mu[nbe:ne] = np.where(isw, self.wall_mu[self.ea[nbe:ne]], self.mu_s)
+
+    def step(self) -> StepInfo:
+        s = self.s
+        t0 = time.perf_counter()
+        h, th = s.dt, s.theta
+        pos_m = self.pos + (1.0 - th) * h * self.vel[:, :2]
+        ang_m = self.ang + (1.0 - th) * h * self.vel[:, 2]
+        self._build(pos_m, ang_m)
+        ne = self.ne
+        free_velocity(
+            self.vel, self.inv_m0, self.imposed, self.v_imposed, self.f_ext, self.has_force, h, th, self.t,
+            self.sp_body, self.sp_dof, self.sp_k, self.sp_x0, self.sp_v, self.pos, self.ang, self.vfree, self.inv_m,
+        )
+        ct.delassus(ne, self.ea, self.eb, self.npts, self.J, self.inv_m, self.W)
+        gap_terms(ne, self.npts, self.gap, h, th, self.gv)
+        ct.warm_start(ne, self.key, self.r, self.prev_key, self.prev_r, self.bond_of, self.bond_r)
+        v_old = self.vel.copy()
+        vel = self.vfree.copy()
+        apply_all(ne, self.ea, self.eb, self.J, self.r, vel, self.inv_m)
+        sweeps, Q, err, conv, bad = nlgs(
+            ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.gv, self.coh, self.mu, self.r, vel,
+            self.inv_m, s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale,
+        )
+        if bad >= 0 or not np.all(np.isfinite(vel)):
+            e = max(bad, 0)
+            raise SimulationError(
+                f"non-finite impulse at step {self.step_index}, contact element {e} "
+                f"(bodies {self.ea[e]} and {self.eb[e]}, bond {self.bond_of[e]})"
+            )
+        if not conv and s.strict:
+            raise SimulationError(
+                f"step {self.step_index} did not converge: error estimate {err:.3g} > tol {s.tol:g} "
+                f"after {sweeps} sweeps (strict mode)"
+            )
+        # keep impulses for the warm start of the next step
+        nbe = self.n_bond_elements
+        self.bond_r[self.bond_of[:nbe]] = self.r[:nbe]
+        ks = self.key[nbe:ne]
+        o = np.argsort(ks, kind="stable")
+        self.prev_key = ks[o].copy()
+        self.prev_r = self.r[nbe:ne][o].copy()
+        # bond breaking from the end-of-step velocities
+        out_b = np.empty(max(nbe, 1), dtype=np.int64)
+        out_m = np.empty(max(nbe, 1), dtype=np.int64)
+        nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh, self.mu, self.bond_of, vel, s.break_velocity, out_b, out_m)
+        if nbrk:
+            idx = out_b[:nbrk]
+            self.bond_intact[idx] = False
+            self.bond_break_step[idx] = self.step_index
+            self.bond_break_mode[idx] = out_m[:nbrk]
+            self.bond_r[idx] = 0.0
+            self.n_components = self._components()
+            self.detect_polygons = True
+        # positions
+        self.pos += h * ((1.0 - th) * v_old[:, :2] + th * vel[:, :2])
+        self.ang += h * ((1.0 - th) * v_old[:, 2] + th * vel[:, 2])
+        self.vel = vel
+        self.pos_m, self.ang_m = pos_m, ang_m
+        self.t += h
+        info = StepInfo(self.step_index, int(sweeps), float(Q), float(err), bool(conv), ne, int(nbrk), time.perf_counter() - t0)
+        self.step_index += 1
+        return info
+
+    # -- observables ----------------------------------------------------
+    def element_impulses(self):
+        """Impulse vectors (N·s/m) on body b of each active element, per point.
+
+        Returns (P (ne, 3, 2): impulse vectors for normal point 1, normal
+        point 2 and the tangential unknown; X (ne, 3, 2): their points).
+        """
+        ne = self.ne
+        n = self.J[:ne, 0, :2]
+        t = self.J[:ne, 2, :2]
+        P = np.zeros((ne, 3, 2))
+        P[:, 0] = self.r[:ne, 0, None] * n
+        P[:, 1] = self.r[:ne, 1, None] * n
+        P[:, 2] = self.r[:ne, 2, None] * t
+        X = np.empty((ne, 3, 2))
+        X[:, 0] = self.pts[:ne, 0]
+        X[:, 1] = self.pts[:ne, 1]
+        X[:, 2] = 0.5 * (self.pts[:ne, 0] + self.pts[:ne, 1])
+        return P, X
+
+    def wall_force(self, w: int) -> np.ndarray:
+        """Total contact force (N/m) exerted BY wall body ``w`` on the polygons, last step."""
+        P, _ = self.element_impulses()
+        sel = self.ea[: self.ne] == w
+        return P[sel].sum(axis=(0, 1)) / self.s.dt
+
+    def kinetic_energy(self) -> float:
+        m = np.where(self.inv_m0 > 0, 1.0 / np.where(self.inv_m0 > 0, self.inv_m0, 1.0), 0.0)
+        return 0.5 * float(np.sum(m * self.vel**2))
+
+    def fragments(self, min_cells: int = 1) -> int:
+        """Number of bonded components (fragments) with at least ``min_cells`` polygons."""
+        lab = self.labels[self.polys]
+        _, counts = np.unique(lab, return_counts=True)
+        return int(np.sum(counts >= min_cells))
+
+
+def body_radius(lverts, vstart):
+    """Bounding radius of each polygon about its centroid (0 for walls)."""
+    nb = len(vstart) - 1
+    r = np.zeros(nb)
+    for b in range(nb):
+        v = lverts[vstart[b] : vstart[b + 1]]
+        if len(v):
+            r[b] = math.sqrt(float(np.max(np.sum(v * v, axis=1))))
+    return r
