@@ -69,6 +69,7 @@ class CrushParams:
     break_velocity_factor: float = 0.3  # break speed / driver speed
     tol: float = 1e-6
     norm: str = "bound"
+    relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
     max_sweeps: int = 20000
     check_every: int = 10
     strict: bool = False
@@ -98,7 +99,9 @@ class CrushParams:
         _finite_number("max_strain", self.max_strain, lo=0.0, lo_open=True)
         _finite_number("max_stress_ratio", self.max_stress_ratio, lo=0.0, lo_open=True)
         _require(isinstance(self.max_steps, (int, np.integer)) and self.max_steps >= 1, f"max_steps must be an integer >= 1, got {self.max_steps!r}")
-        SolverSettings(dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every).validate()
+        SolverSettings(
+            dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every, relax=self.relax
+        ).validate()
 
     @classmethod
     def names(cls):
@@ -143,6 +146,7 @@ def build(tess, params: CrushParams):
         solver=SolverSettings(
             dt=dt, tol=params.tol, max_sweeps=params.max_sweeps, check_every=params.check_every, norm=params.norm,
             strict=params.strict, alert=params.alert_factor * d0, break_velocity=vbreak, vscale=1e-3 * vbreak,
+            relax=params.relax,
         ),
         walls=[bottom, top],
         density=rho,

@@ -390,14 +390,22 @@ def _collide(a, b, vstart, wv, pos, alert, nb, e, cap, ea, eb, npts, J, gap, pts
 
 
 @njit(cache=True)
-def warm_start(ne, key, r, prev_key_sorted, prev_r_sorted, bond_of, bond_r):
-    """Initial impulses: bonds from their own history, detected contacts by key lookup."""
+def warm_start(ne, key, r, r_base, prev_key_sorted, prev_r_sorted, prev_dr_sorted, bond_of, bond_r, bond_dr, extrap):
+    """Initial impulses: bonds from their own history, detected contacts by key lookup.
+
+    The previous step's impulse is extrapolated by ``extrap`` times its last
+    increment: under steady loading of a rigid, sub-critical network the
+    impulses grow linearly with the load, so ``extrap = 1`` starts NLGS at the
+    exact answer. ``r_base`` receives the un-extrapolated previous impulse
+    (to form the next increment).
+    """
     nprev = prev_key_sorted.shape[0]
     for e in range(ne):
         i = bond_of[e]
         if i >= 0:
             for k in range(3):
-                r[e, k] = bond_r[i, k]
+                r_base[e, k] = bond_r[i, k]
+                r[e, k] = bond_r[i, k] + extrap * bond_dr[i, k]
             continue
         lo = 0
         hi = nprev
@@ -409,7 +417,9 @@ def warm_start(ne, key, r, prev_key_sorted, prev_r_sorted, bond_of, bond_r):
                 hi = mid
         if lo < nprev and prev_key_sorted[lo] == key[e]:
             for k in range(3):
-                r[e, k] = prev_r_sorted[lo, k]
+                r_base[e, k] = prev_r_sorted[lo, k]
+                r[e, k] = prev_r_sorted[lo, k] + extrap * prev_dr_sorted[lo, k]
         else:
             for k in range(3):
+                r_base[e, k] = 0.0
                 r[e, k] = 0.0

@@ -130,7 +130,9 @@ class SolverSettings:
     alert (m): contacts with a gap below it enter the solve (default: 5 % of
     the median polygon size); break_velocity (m/s): opening/sliding speed that
     breaks a critical bonded side (default 1e-4 × median size / dt);
-    vscale (m/s): velocity floor of the norm (default 1e-3 × break_velocity).
+    vscale (m/s): velocity floor of the norm (default 1e-3 × break_velocity);
+    extrapolate in [0, 1]: warm start r_prev + extrapolate·(last increment);
+    relax in (0, 2): over-relaxation ω of NLGS (1 = plain NLGS, the paper's).
     """
 
     dt: float = 1e-4
@@ -143,6 +145,8 @@ class SolverSettings:
     alert: float | None = None
     break_velocity: float | None = None
     vscale: float | None = None
+    extrapolate: float = 1.0
+    relax: float = 1.0
 
     def validate(self):
         _finite_number("solver.dt", self.dt, lo=0.0, lo_open=True)
@@ -154,6 +158,8 @@ class SolverSettings:
         _finite_number("solver.alert", self.alert, lo=0.0, lo_open=True, allow_none=True)
         _finite_number("solver.break_velocity", self.break_velocity, lo=0.0, lo_open=True, allow_none=True)
         _finite_number("solver.vscale", self.vscale, lo=0.0, lo_open=True, allow_none=True)
+        _finite_number("solver.extrapolate", self.extrapolate, lo=0.0, hi=1.0)
+        _finite_number("solver.relax", self.relax, lo=0.0, hi=1.99, lo_open=True)
 
 
 @dataclass

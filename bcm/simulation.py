@@ -139,11 +139,13 @@ class Simulation:
         self.step_index = 0
         self.has_force = bool(np.any(self.f_ext != 0.0))
         self.bond_r = np.zeros((self.n_bonds, 3))
+        self.bond_dr = np.zeros((self.n_bonds, 3))
         self.bond_intact = np.ones(self.n_bonds, dtype=np.bool_)
         self.bond_break_step = np.full(self.n_bonds, -1, dtype=np.int64)
         self.bond_break_mode = np.zeros(self.n_bonds, dtype=np.int64)
         self.prev_key = np.empty(0, dtype=np.int64)
         self.prev_r = np.empty((0, 3))
+        self.prev_dr = np.empty((0, 3))
         self._alloc(max(16, 2 * self.n_bonds + 4 * len(self.polys) + 64))
         self.wv = np.empty_like(self.lverts)
         self.vfree = np.empty_like(self.vel)
@@ -166,6 +168,7 @@ class Simulation:
         self.key = np.zeros(cap, dtype=np.int64)
         self.bond_of = np.full(cap, -1, dtype=np.int64)
         self.r = np.zeros((cap, 3))
+        self.r_base = np.zeros((cap, 3))
         self.coh = np.zeros(cap)
         self.mu = np.zeros(cap)
         self.order = np.arange(cap, dtype=np.int64)
@@ -223,13 +226,16 @@ class Simulation:
         )
         ct.delassus(ne, self.ea, self.eb, self.npts, self.J, self.inv_m, self.W)
         gap_terms(ne, self.npts, self.gap, h, th, self.gv)
-        ct.warm_start(ne, self.key, self.r, self.prev_key, self.prev_r, self.bond_of, self.bond_r)
+        ct.warm_start(
+            ne, self.key, self.r, self.r_base, self.prev_key, self.prev_r, self.prev_dr, self.bond_of, self.bond_r,
+            self.bond_dr, s.extrapolate,
+        )
         v_old = self.vel.copy()
         vel = self.vfree.copy()
         apply_all(ne, self.ea, self.eb, self.J, self.r, vel, self.inv_m)
         sweeps, Q, err, conv, bad = nlgs(
             ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.gv, self.coh, self.mu, self.r, vel,
-            self.inv_m, s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale,
+            self.inv_m, s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax,
         )
         if bad >= 0 or not np.all(np.isfinite(vel)):
             e = max(bad, 0)
@@ -244,11 +250,14 @@ class Simulation:
             )
         # keep impulses for the warm start of the next step
         nbe = self.n_bond_elements
-        self.bond_r[self.bond_of[:nbe]] = self.r[:nbe]
+        bi = self.bond_of[:nbe]
+        self.bond_r[bi] = self.r[:nbe]
+        self.bond_dr[bi] = self.r[:nbe] - self.r_base[:nbe]
         ks = self.key[nbe:ne]
         o = np.argsort(ks, kind="stable")
         self.prev_key = ks[o].copy()
         self.prev_r = self.r[nbe:ne][o].copy()
+        self.prev_dr = self.prev_r - self.r_base[nbe:ne][o]
         # bond breaking from the end-of-step velocities
         out_b = np.empty(max(nbe, 1), dtype=np.int64)
         out_m = np.empty(max(nbe, 1), dtype=np.int64)
@@ -259,6 +268,7 @@ class Simulation:
             self.bond_break_step[idx] = self.step_index
             self.bond_break_mode[idx] = out_m[:nbrk]
             self.bond_r[idx] = 0.0
+            self.bond_dr[idx] = 0.0
             self.n_components = self._components()
             self.detect_polygons = True
         # positions
@@ -317,3 +327,51 @@ def body_radius(lverts, vstart):
         if len(v):
             r[b] = math.sqrt(float(np.max(np.sum(v * v, axis=1))))
     return r
+
+
+def run_scene(sim: Simulation, steps: int, progress=None):
+    """Advance ``sim`` by ``steps`` steps; return (series, bodies, bonds, summary).
+
+    ``series``: one row per step (solver record, kinetic energy, broken
+    bonds); ``bodies``: final position, angle and velocity of every body;
+    ``bonds``: bond table with break step and mode; ``summary``: counts,
+    non-converged steps, sweeps, wall time. ``progress(text)`` if given is
+    called after every step with a status line.
+    """
+    import pandas as pd
+
+    rows = []
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        info = sim.step()
+        rows.append(
+            dict(
+                step=info.step, time=sim.t, sweeps=info.sweeps, residual=info.residual,
+                error_estimate=info.error_estimate, converged=info.converged, contacts=info.n_elements,
+                broken=int(np.sum(~sim.bond_intact)), broken_now=info.n_broken_now,
+                kinetic_energy=sim.kinetic_energy(), wall_time=info.wall_time,
+            )
+        )
+        if progress is not None:
+            progress(f"step {info.step + 1}/{steps}  sweeps={info.sweeps}  broken={rows[-1]['broken']}  KE={rows[-1]['kinetic_energy']:.3e} J/m")
+    wall = time.perf_counter() - t0
+    series = pd.DataFrame(rows)
+    kind = np.where(sim.is_wall, "wall", "polygon")
+    bodies = pd.DataFrame(
+        dict(body=np.arange(sim.nb), kind=kind, x=sim.pos[:, 0], y=sim.pos[:, 1], angle=sim.ang,
+             vx=sim.vel[:, 0], vy=sim.vel[:, 1], omega=sim.vel[:, 2])
+    )
+    bonds = pd.DataFrame(
+        dict(bond=np.arange(sim.n_bonds), body_a=sim.bond_a, body_b=sim.bond_b, length=sim.bond_length,
+             intact=sim.bond_intact, break_step=sim.bond_break_step,
+             break_mode=np.array(["", "tension", "shear"])[sim.bond_break_mode])
+    )
+    conv = series.converged if len(series) else pd.Series([], dtype=bool)
+    summary = dict(
+        steps=int(steps), bodies=int(sim.nb), bonds=int(sim.n_bonds), broken_bonds=int(np.sum(~sim.bond_intact)),
+        fragments=int(sim.fragments()), nonconverged_steps=int((~conv).sum()),
+        total_sweeps=int(series.sweeps.sum()) if len(series) else 0,
+        max_error_estimate=float(series.error_estimate.max()) if len(series) else 0.0,
+        final_kinetic_energy=sim.kinetic_energy(), wall_time=wall, settings=sim.s.as_dict(),
+    )
+    return series, bodies, bonds, summary

@@ -22,8 +22,8 @@ caused by the sweep relative to the RMS velocity scale of the impulses; the
 denominator is floored by ``vscale`` per row so an unloaded system converges).
 A small Q_k does not bound the error when Gauss–Seidel converges slowly. With
 ``norm="bound"`` (default) the solver estimates the contraction rate
-``ρ = (Q_k / Q_{k-m})^{1/m}`` over the last ``m = check_every`` sweeps and
-stops when ``Q_k / (1 - ρ) <= tol`` — for a linearly converging iteration
+``ρ = (Q̂_new / Q̂_old)^{1/m}`` from the maxima Q̂ of Q over the last two
+windows of ``m = check_every`` sweeps and stops when ``Q̂_new / (1 - ρ) <= tol`` — for a linearly converging iteration
 that is an upper estimate of the remaining distance to the fixed point, in
 the same relative units. With ``norm="quad"`` it stops when ``Q_k <= tol``
 (LMGC90's test, checked every ``check_every`` sweeps).
@@ -39,33 +39,21 @@ ROUNDOFF = 1e-13  # Q below this is round-off: the iterate is a fixed point
 
 
 @njit(cache=True)
-def _solve3(A, b):
-    """Cramer's rule for 3×3; returns (ok, x)."""
-    d = (
-        A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
-        - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
-        + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0])
-    )
-    x = np.zeros(3)
-    scale = abs(A[0, 0] * A[1, 1] * A[2, 2]) + abs(A[0, 1] * A[1, 2] * A[2, 0]) + abs(A[0, 2] * A[1, 0] * A[2, 1])
+def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
+
+
+@njit(cache=True)
+def _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):
+    """Cramer's rule for a 3×3 system (no allocation); returns (ok, x0, x1, x2)."""
+    d = _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22)
+    scale = abs(a00 * a11 * a22) + abs(a01 * a12 * a20) + abs(a02 * a10 * a21)
     if d == 0.0 or abs(d) < 1e-14 * scale:
-        return False, x
-    x[0] = (
-        b[0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
-        - A[0, 1] * (b[1] * A[2, 2] - A[1, 2] * b[2])
-        + A[0, 2] * (b[1] * A[2, 1] - A[1, 1] * b[2])
-    ) / d
-    x[1] = (
-        A[0, 0] * (b[1] * A[2, 2] - A[1, 2] * b[2])
-        - b[0] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
-        + A[0, 2] * (A[1, 0] * b[2] - b[1] * A[2, 0])
-    ) / d
-    x[2] = (
-        A[0, 0] * (A[1, 1] * b[2] - b[1] * A[2, 1])
-        - A[0, 1] * (A[1, 0] * b[2] - b[1] * A[2, 0])
-        + b[0] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0])
-    ) / d
-    return True, x
+        return False, 0.0, 0.0, 0.0
+    x0 = _det3(b0, a01, a02, b1, a11, a12, b2, a21, a22) / d
+    x1 = _det3(a00, b0, a02, a10, b1, a12, a20, b2, a22) / d
+    x2 = _det3(a00, a01, b0, a10, a11, b1, a20, a21, b2) / d
+    return True, x0, x1, x2
 
 
 @njit(cache=True)
@@ -103,82 +91,62 @@ def local_point(qn, qt, wnn, wnt, wtt, c, mu):
 
 
 @njit(cache=True)
-def local_side(q, W, c, mu, r):
+def local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu, r0, r1, r2):
     """Exact solve for a two-point side with one shared tangential unknown.
 
-    ``q`` (3,) includes the gap terms on the normal rows. Writes the result
-    into ``r``. Cases are tried in the order: both points closed, point 2
-    open, point 1 open, both open; for each, stick then slide±.
+    ``q`` includes the gap terms on the normal rows; ``r`` is the current
+    iterate (used only by the degenerate fallback). Cases are tried in the
+    order: both points closed, point 2 open, point 1 open, both open; for
+    each, stick then slide±. Returns (found, r0, r1, r2).
     """
-    scale_u = abs(q[0]) + abs(q[1]) + abs(q[2]) + 1e-300
-    tol_u = EPS_REL * scale_u
-    A = np.empty((3, 3))
-    b = np.empty(3)
+    tol_u = EPS_REL * (abs(q0) + abs(q1) + abs(q2) + 1e-300)
     for ns in range(4):
         open0 = ns == 2 or ns == 3
         open1 = ns == 1 or ns == 3
+        if open0:
+            a00, a01, a02, b0 = 1.0, 0.0, 0.0, -c
+        else:
+            a00, a01, a02, b0 = w00, w01, w02, -q0
+        if open1:
+            a10, a11, a12, b1 = 0.0, 1.0, 0.0, -c
+        else:
+            a10, a11, a12, b1 = w01, w11, w12, -q1
         for ts in range(3):
-            for p in range(2):
-                isopen = open0 if p == 0 else open1
-                if isopen:
-                    A[p, 0] = 1.0 if p == 0 else 0.0
-                    A[p, 1] = 1.0 if p == 1 else 0.0
-                    A[p, 2] = 0.0
-                    b[p] = -c
-                else:
-                    A[p, 0] = W[p, 0]
-                    A[p, 1] = W[p, 1]
-                    A[p, 2] = W[p, 2]
-                    b[p] = -q[p]
+            sg = 0.0 if ts == 0 else (1.0 if ts == 1 else -1.0)
             if ts == 0:
-                A[2, 0] = W[2, 0]
-                A[2, 1] = W[2, 1]
-                A[2, 2] = W[2, 2]
-                b[2] = -q[2]
+                a20, a21, a22, b2 = w02, w12, w22, -q2
             else:
-                sg = 1.0 if ts == 1 else -1.0
-                A[2, 0] = -sg * mu
-                A[2, 1] = -sg * mu
-                A[2, 2] = 1.0
-                b[2] = 2.0 * sg * mu * c
-            ok, x = _solve3(A, b)
+                a20, a21, a22, b2 = -sg * mu, -sg * mu, 1.0, 2.0 * sg * mu * c
+            ok, x0, x1, x2 = _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2)
             if not ok:
                 continue
-            u0 = q[0] + W[0, 0] * x[0] + W[0, 1] * x[1] + W[0, 2] * x[2]
-            u1 = q[1] + W[1, 0] * x[0] + W[1, 1] * x[1] + W[1, 2] * x[2]
-            ut = q[2] + W[2, 0] * x[0] + W[2, 1] * x[1] + W[2, 2] * x[2]
-            tol_r = EPS_REL * (abs(x[0]) + abs(x[1]) + c + 1e-300)
+            tol_r = EPS_REL * (abs(x0) + abs(x1) + c + 1e-300)
             if open0:
-                if u0 < -tol_u:
+                if q0 + w00 * x0 + w01 * x1 + w02 * x2 < -tol_u:
                     continue
-            elif x[0] + c < -tol_r:
+            elif x0 + c < -tol_r:
                 continue
             if open1:
-                if u1 < -tol_u:
+                if q1 + w01 * x0 + w11 * x1 + w12 * x2 < -tol_u:
                     continue
-            elif x[1] + c < -tol_r:
+            elif x1 + c < -tol_r:
                 continue
-            nn = x[0] + x[1] + 2.0 * c
+            nn = x0 + x1 + 2.0 * c
             if ts == 0:
-                if abs(x[2]) > mu * nn + EPS_REL * (abs(x[2]) + mu * abs(nn)) + tol_r * mu:
+                if abs(x2) > mu * nn + EPS_REL * (abs(x2) + mu * abs(nn)) + tol_r * mu:
                     continue
             else:
-                sg = 1.0 if ts == 1 else -1.0
+                ut = q2 + w02 * x0 + w12 * x1 + w22 * x2
                 if nn < -tol_r or sg * ut > tol_u:
                     continue
-            r[0] = x[0]
-            r[1] = x[1]
-            r[2] = x[2]
-            return True
-    # Near-degenerate W (a side of vanishing length): fall back to the two
-    # points solved one after the other with the shared friction budget.
-    for p in range(2):
-        qq = q[p] + W[p, 1 - p] * r[1 - p] + W[p, 2] * r[2]
-        r[p] = max(-qq / W[p, p], -c) if W[p, p] > 0.0 else -c
-    lim = mu * (r[0] + r[1] + 2.0 * c)
-    rt = -(q[2] + W[2, 0] * r[0] + W[2, 1] * r[1]) / W[2, 2] if W[2, 2] > 0.0 else 0.0
-    r[2] = min(max(rt, -lim), lim)
-    return False
+            return True, x0, x1, x2
+    # Near-degenerate W (a side of vanishing length): the two points one
+    # after the other, then the shared friction budget.
+    x0 = max(-(q0 + w01 * r1 + w02 * r2) / w00, -c) if w00 > 0.0 else -c
+    x1 = max(-(q1 + w01 * x0 + w12 * r2) / w11, -c) if w11 > 0.0 else -c
+    lim = mu * (x0 + x1 + 2.0 * c)
+    x2 = -(q2 + w02 * x0 + w12 * x1) / w22 if w22 > 0.0 else 0.0
+    return False, x0, x1, min(max(x2, -lim), lim)
 
 
 @njit(cache=True)
@@ -207,17 +175,21 @@ def apply_impulse(J, e, a, b, dr0, dr1, dr2, vel, inv_m):
 
 
 @njit(cache=True)
-def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_sweeps, check_every, bound, vscale):
+def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_sweeps, check_every, bound, vscale, relax):
     """Run NLGS sweeps in place on ``r`` and ``vel`` (``vel`` must already
     include the warm-start impulses ``r``).
+
+    ``relax`` is the over-relaxation factor ω (1 = plain NLGS): each local
+    solution is applied as r + ω (r_loc - r), projected back onto the
+    admissible set (shifted cone).
 
     Returns (sweeps, Q, error_estimate, converged, bad_element) where
     bad_element >= 0 names the first element whose impulse became non-finite.
     """
-    q = np.empty(3)
-    w = np.empty((3, 3))
-    rr = np.empty(3)
-    hist = np.full(check_every + 1, np.inf)
+    # Q of the last 2m sweeps (m = check_every): the rate is estimated from
+    # the envelopes (maxima) of the two halves, robust to non-monotone sweeps.
+    m2 = 2 * check_every
+    hist = np.full(m2, np.inf)
     Q = np.inf
     err = np.inf
     nrows = 0
@@ -239,6 +211,10 @@ def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_swe
                 qn = un - W[e, 0, 0] * r0 - W[e, 0, 2] * r2 + gv[e, 0]
                 qt = ut - W[e, 2, 0] * r0 - W[e, 2, 2] * r2
                 n0, n2 = local_point(qn, qt, W[e, 0, 0], W[e, 0, 2], W[e, 2, 2], coh[e], mu[e])
+                if relax != 1.0:
+                    n0 = max(r0 + relax * (n0 - r0), -coh[e])
+                    lim = mu[e] * (n0 + coh[e])
+                    n2 = min(max(r2 + relax * (n2 - r2), -lim), lim)
                 d0 = n0 - r0
                 d2 = n2 - r2
                 r[e, 0] = n0
@@ -247,26 +223,34 @@ def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_swe
                 dv2 += (W[e, 0, 0] * d0) ** 2 + (W[e, 2, 2] * d2) ** 2
                 wr2 += (W[e, 0, 0] * n0) ** 2 + (W[e, 2, 2] * n2) ** 2
             else:
-                for k in range(3):
-                    q[k] = _rel_vel(J, e, k, vel, a, b)
-                    for m in range(3):
-                        w[k, m] = W[e, k, m]
-                for k in range(3):
-                    q[k] -= w[k, 0] * r[e, 0] + w[k, 1] * r[e, 1] + w[k, 2] * r[e, 2]
-                q[0] += gv[e, 0]
-                q[1] += gv[e, 1]
-                for k in range(3):
-                    rr[k] = r[e, k]
-                local_side(q, w, coh[e], mu[e], rr)
-                d0 = rr[0] - r[e, 0]
-                d1 = rr[1] - r[e, 1]
-                d2 = rr[2] - r[e, 2]
-                r[e, 0] = rr[0]
-                r[e, 1] = rr[1]
-                r[e, 2] = rr[2]
+                r0 = r[e, 0]
+                r1 = r[e, 1]
+                r2 = r[e, 2]
+                w00 = W[e, 0, 0]
+                w01 = W[e, 0, 1]
+                w02 = W[e, 0, 2]
+                w11 = W[e, 1, 1]
+                w12 = W[e, 1, 2]
+                w22 = W[e, 2, 2]
+                q0 = _rel_vel(J, e, 0, vel, a, b) - w00 * r0 - w01 * r1 - w02 * r2 + gv[e, 0]
+                q1 = _rel_vel(J, e, 1, vel, a, b) - w01 * r0 - w11 * r1 - w12 * r2 + gv[e, 1]
+                q2 = _rel_vel(J, e, 2, vel, a, b) - w02 * r0 - w12 * r1 - w22 * r2
+                _, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, coh[e], mu[e], r0, r1, r2)
+                if relax != 1.0:
+                    c = coh[e]
+                    n0 = max(r0 + relax * (n0 - r0), -c)
+                    n1 = max(r1 + relax * (n1 - r1), -c)
+                    lim = mu[e] * (n0 + n1 + 2.0 * c)
+                    n2 = min(max(r2 + relax * (n2 - r2), -lim), lim)
+                d0 = n0 - r0
+                d1 = n1 - r1
+                d2 = n2 - r2
+                r[e, 0] = n0
+                r[e, 1] = n1
+                r[e, 2] = n2
                 apply_impulse(J, e, a, b, d0, d1, d2, vel, inv_m)
-                dv2 += (w[0, 0] * d0) ** 2 + (w[1, 1] * d1) ** 2 + (w[2, 2] * d2) ** 2
-                wr2 += (w[0, 0] * rr[0]) ** 2 + (w[1, 1] * rr[1]) ** 2 + (w[2, 2] * rr[2]) ** 2
+                dv2 += (w00 * d0) ** 2 + (w11 * d1) ** 2 + (w22 * d2) ** 2
+                wr2 += (w00 * n0) ** 2 + (w11 * n1) ** 2 + (w22 * n2) ** 2
         if not np.isfinite(dv2):
             for e in range(ne):
                 for k in range(3):
@@ -274,18 +258,21 @@ def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_swe
                         return sweep, np.nan, np.nan, False, e
             return sweep, np.nan, np.nan, False, 0
         Q = np.sqrt(dv2 / max(wr2, floor2)) if dv2 > 0.0 else 0.0
-        for k in range(check_every):
-            hist[k] = hist[k + 1]
-        hist[check_every] = Q
+        hist[(sweep - 1) % m2] = Q
         if Q <= ROUNDOFF:
             # the sweep changed nothing above round-off: a fixed point
             return sweep, Q, Q, True, -1
         if sweep % check_every != 0 and sweep != max_sweeps:
             continue
         if bound:
-            if hist[0] < np.inf and hist[0] > 0.0:
-                rho = (Q / hist[0]) ** (1.0 / check_every)
-                err = Q / (1.0 - rho) if rho < 1.0 else np.inf
+            if sweep >= m2:
+                old_max = 0.0
+                new_max = 0.0
+                for j in range(check_every):
+                    old_max = max(old_max, hist[(sweep + j) % m2])
+                    new_max = max(new_max, hist[(sweep + check_every + j) % m2])
+                rho = (new_max / old_max) ** (1.0 / check_every) if old_max > 0.0 else 1.0
+                err = new_max / (1.0 - rho) if rho < 1.0 else np.inf
             else:
                 err = np.inf
         else:
