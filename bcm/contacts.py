@@ -18,8 +18,9 @@ is ``u = dx (v_bx - v_ax) + dy (v_by - v_ay) + wb ω_b - wa ω_a``.
 
 Gaps ``g`` (m) are positive when the surfaces are apart; a contact whose gap
 is below the alert distance enters the solve with the Signorini condition on
-``u_n + max(g, 0)/(θ h)`` (it may close the gap within the step but not
-overshoot it).
+``u_n + max(g - g_tol, 0)/(θ h)`` (it may close the gap within the step but
+not overshoot it; g_tol = 1e-3 × alert). Bonded sides are glued: their
+condition is on ``u_n`` alone.
 """
 
 from __future__ import annotations

@@ -69,11 +69,19 @@ def free_velocity(vel, inv_m0, imposed, v_imposed, f_ext, has_force, h, theta, t
 
 
 @njit(cache=True)
-def gap_terms(ne, npts, gap, h, theta, gv):
+def gap_terms(ne, npts, gap, bond_of, gap_tol, h, theta, gv):
+    """Velocity allowance max(g - gap_tol, 0)/(θ h) of each normal row.
+
+    Bonded sides get none: they are glued, and the tiny separations that
+    integration drift gives them are not compatible with rigid motion — in a
+    hyperstatic network such requests have no solution and NLGS creeps
+    along a self-stress forever. For the same reason a gap below
+    ``gap_tol`` counts as closed.
+    """
     for e in range(ne):
         for p in range(2):
-            g = gap[e, p] if p < npts[e] else 0.0
-            gv[e, p] = max(g, 0.0) / (theta * h)
+            g = gap[e, p] if (p < npts[e] and bond_of[e] < 0) else 0.0
+            gv[e, p] = max(g - gap_tol, 0.0) / (theta * h)
 
 
 @njit(cache=True)
@@ -225,7 +233,7 @@ class Simulation:
             self.sp_body, self.sp_dof, self.sp_k, self.sp_x0, self.sp_v, self.pos, self.ang, self.vfree, self.inv_m,
         )
         ct.delassus(ne, self.ea, self.eb, self.npts, self.J, self.inv_m, self.W)
-        gap_terms(ne, self.npts, self.gap, h, th, self.gv)
+        gap_terms(ne, self.npts, self.gap, self.bond_of, 1e-3 * s.alert, h, th, self.gv)
         ct.warm_start(
             ne, self.key, self.r, self.r_base, self.prev_key, self.prev_r, self.prev_dr, self.bond_of, self.bond_r,
             self.bond_dr, s.extrapolate,
