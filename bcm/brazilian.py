@@ -68,7 +68,7 @@ class CrushParams:
     dt_factor: float = 0.01
     break_velocity_factor: float = 0.3  # break speed / driver speed
     tol: float = 1e-6
-    norm: str = "bound"
+    norm: str = "quad"
     relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
     max_sweeps: int = 20000
     check_every: int = 10

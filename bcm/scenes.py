@@ -140,7 +140,7 @@ class SolverSettings:
     tol: float = 1e-6
     max_sweeps: int = 10000
     check_every: int = 10
-    norm: str = "bound"
+    norm: str = "quad"
     strict: bool = False
     alert: float | None = None
     break_velocity: float | None = None

@@ -21,12 +21,16 @@ Convergence norm. After sweep k the "Quad" quantity of LMGC90 is
 caused by the sweep relative to the RMS velocity scale of the impulses; the
 denominator is floored by ``vscale`` per row so an unloaded system converges).
 A small Q_k does not bound the error when Gauss–Seidel converges slowly. With
-``norm="bound"`` (default) the solver estimates the contraction rate
+``norm="bound"`` the solver estimates the contraction rate
 ``ρ = (Q̂_new / Q̂_old)^{1/m}`` from the maxima Q̂ of Q over the last two
 windows of ``m = check_every`` sweeps and stops when ``Q̂_new / (1 - ρ) <= tol`` — for a linearly converging iteration
 that is an upper estimate of the remaining distance to the fixed point, in
-the same relative units. With ``norm="quad"`` it stops when ``Q_k <= tol``
-(LMGC90's test, checked every ``check_every`` sweeps).
+the same relative units. With ``norm="quad"`` (the default) it stops when ``Q_k <= tol``
+(LMGC90's test, checked every ``check_every`` sweeps). On the bonded disks
+"bound" is 5–15× more expensive for the same σp (its rate estimate is
+pessimistic on the non-monotone sweeps of a hyperstatic network); the
+accuracy of the default is measured against the limit-analysis bound and
+under refinement (README, "Accuracy").
 """
 
 from __future__ import annotations
