@@ -206,24 +206,26 @@ def _snapshot(sim: Simulation, label: str, step: int):
 
 
 class _Progress:
-    """One status line on stderr, refreshed at most every ``every`` seconds."""
+    """Status on stderr: one refreshed line on a terminal (every 0.5 s), else a
+    plain line every 10 s (so log files stay readable)."""
 
-    def __init__(self, enabled: bool, every: float = 0.5):
+    def __init__(self, enabled: bool):
         self.enabled = enabled and sys.stderr is not None
-        self.every = every
-        self.last = 0.0
+        self.tty = self.enabled and sys.stderr.isatty()
+        self.every = 0.5 if self.tty else 10.0
+        self.last = time.perf_counter() if not self.tty else 0.0
 
     def show(self, text: str, force: bool = False):
         if not self.enabled:
             return
         now = time.perf_counter()
         if force or now - self.last >= self.every:
-            sys.stderr.write("\r" + text[:120].ljust(120))
+            sys.stderr.write("\r" + text[:120].ljust(120) if self.tty else text + "\n")
             sys.stderr.flush()
             self.last = now
 
     def close(self):
-        if self.enabled:
+        if self.tty:
             sys.stderr.write("\n")
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import secrets
 import shutil
@@ -30,7 +31,7 @@ _TESSELLATION_KIND = "bcm.tessellation"
 
 
 def to_builtin(obj):
-    """Recursively convert numpy scalars/arrays (and tuples) to plain Python for JSON."""
+    """Recursively convert numpy scalars/arrays (and tuples) to plain Python for JSON; NaN/inf become None."""
     if isinstance(obj, dict):
         return {to_builtin(k): to_builtin(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -38,12 +39,14 @@ def to_builtin(obj):
     if isinstance(obj, np.ndarray):
         return to_builtin(obj.tolist())
     if isinstance(obj, np.generic):
-        return obj.item()
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None  # JSON has no NaN/inf: "not available" is null
     return obj
 
 
 def _dumps(obj, **kwargs) -> str:
-    return json.dumps(to_builtin(obj), **kwargs)
+    return json.dumps(to_builtin(obj), allow_nan=False, **kwargs)
 
 
 @contextlib.contextmanager

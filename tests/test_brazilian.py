@@ -1,0 +1,159 @@
+"""Brazilian test: stress identity, determinism, limit-analysis bound, refinement, bad input.
+
+Small disks (n_v = 40–50) so that each crush takes about a second once Numba
+has compiled. Reference numbers (this machine, measured when the tests were
+written) are in the README's Accuracy section.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from bcm.brazilian import CrushParams, crush
+from bcm.limit import limit_load
+from bcm.scenes import InputError
+from bcm.simulation import SimulationError
+from bcm.tessellation import generate
+
+SC = 1e7
+
+
+@pytest.fixture(scope="module")
+def disk50():
+    return generate(0.01, n_v=50, lam=0.8, seed=1)
+
+
+@pytest.fixture(scope="module")
+def disk40():
+    return generate(0.01, n_v=40, lam=0.8, seed=2)
+
+
+@pytest.fixture(scope="module")
+def crush50(disk50):
+    return crush(disk50, CrushParams(mu_s=0.0, sigma_c=SC))
+
+
+def test_contact_stress_equals_platen_force_times_d2_over_S(disk50):
+    """Quasi-static: (1/S) Σ f_y ℓ_y over cells and platen contacts = F d / S = σ_F d²/S."""
+    res = crush(disk50, CrushParams(mu_s=0.3, max_steps=60))
+    s = res.series
+    S = float(np.sum(disk50.areas()))
+    d = disk50.params["d"]
+    pre = s[s.converged & (s.sigma_F > 0.01 * SC)]
+    assert len(pre) > 40
+    ratio = pre.sigma_contacts / pre.sigma_F
+    assert np.allclose(ratio, d * d / S, rtol=1e-4), (ratio.min(), ratio.max(), d * d / S)
+    # the two platens carry the same force (quasi-static), to the solver tolerance
+    assert np.allclose(pre.sigma_top, pre.sigma_bottom, rtol=1e-4)
+    # the paper's inter-cell-only sum differs by a rim term of relative order d0/d
+    d0 = disk50.params["d0"]
+    rim = np.abs(pre.sigma_cells / pre.sigma_contacts - 1.0)
+    assert rim.max() < 3 * d0 / d and rim.min() > 0.0
+
+
+def test_peak_matches_limit_analysis_at_mu0(crush50, disk50):
+    """μs = 0: the converged peak is the rigid-plastic collapse load (within 2 %), never above it by more than the load-step lag (1 %)."""
+    lp = limit_load(disk50, SC, 0.0, 0.3)
+    assert lp.status == "bounded"
+    ratio = crush50.summary["sigma_p_over_sigma_c"] / lp.sigma_over_sigma_c
+    assert 0.98 <= ratio <= 1.01, ratio
+    assert crush50.summary["status"] == "failed"
+    assert crush50.summary["broken_bonds"] > 0 and crush50.summary["fragments"] >= 2
+
+
+@pytest.mark.parametrize("mu,seed", [(0.1, 3), (0.3, 4)])
+def test_peak_below_limit_analysis_bound(mu, seed):
+    """Any quasi-static CD state is statically admissible: σp <= σ_LP (1 + 1 %)."""
+    tess = generate(0.01, n_v=40, lam=0.8, seed=seed)
+    lp = limit_load(tess, SC, mu, 0.3)
+    res = crush(tess, CrushParams(mu_s=mu, max_stress_ratio=8.0))
+    sp = res.summary["sigma_p_over_sigma_c"]
+    assert math.isfinite(sp)
+    if lp.status == "bounded":
+        assert sp <= lp.sigma_over_sigma_c * 1.01, (sp, lp.sigma_over_sigma_c)
+    else:
+        assert lp.status == "unbounded"
+
+
+def test_peak_converges_under_refinement(disk40):
+    """Tolerance 1e-6 → 1e-7 and load step 2e-3 → 1e-3 move σp by less than 1 %."""
+    base = crush(disk40, CrushParams(mu_s=0.0)).summary["sigma_p"]
+    fine = crush(disk40, CrushParams(mu_s=0.0, tol=1e-7, load_step=1e-3)).summary["sigma_p"]
+    half = crush(disk40, CrushParams(mu_s=0.0, load_step=1e-3)).summary["sigma_p"]
+    assert abs(base / fine - 1) < 0.01, (base, fine)
+    assert abs(half / fine - 1) < 0.005, (half, fine)
+
+
+def test_peak_insensitive_to_spring_stiffness_and_break_velocity(disk40):
+    """The loading spring (×10 in stiffness) and the break velocity (×10) are not knobs on σp (< 1 %)."""
+    ref = crush(disk40, CrushParams(mu_s=0.0)).summary["sigma_p"]
+    for kw in (dict(spring_period=20.0), dict(spring_period=63.25), dict(break_velocity_factor=0.1), dict(break_velocity_factor=1.0)):
+        sp = crush(disk40, CrushParams(mu_s=0.0, **kw)).summary["sigma_p"]
+        assert abs(sp / ref - 1) < 0.01, (kw, sp, ref)
+
+
+def test_determinism(disk40):
+    """Same inputs ⇒ bit-identical series (all columns but wall time) and summary."""
+    p = CrushParams(mu_s=0.2, max_steps=150)
+    a = crush(disk40, p)
+    b = crush(disk40, p)
+    cols = [c for c in a.series.columns if c != "wall_time"]
+    assert a.series[cols].equals(b.series[cols])
+    for k in ("sigma_p", "strain_at_peak", "total_sweeps", "broken_bonds"):
+        assert a.summary[k] == b.summary[k]
+
+
+def test_starved_solver_is_flagged_not_accepted(disk40):
+    """A tiny sweep cap is reported as non-converged steps; strict mode raises."""
+    res = crush(disk40, CrushParams(mu_s=0.3, max_sweeps=5, max_steps=30))
+    assert res.summary["nonconverged_steps"] > 0
+    assert res.summary["nonconverged_steps"] == int((~res.series.converged).sum())
+    with pytest.raises(SimulationError, match="did not converge"):
+        crush(disk40, CrushParams(mu_s=0.3, max_sweeps=5, max_steps=30, strict=True))
+
+
+def test_summary_and_snapshots(disk40):
+    res = crush(disk40, CrushParams(mu_s=0.0, snapshots=True))
+    s = res.summary
+    for k in ("sigma_p", "strain_at_peak", "sigma_p_contacts", "strain_at_peak_contacts", "bonds", "broken_bonds",
+              "fragments", "nonconverged_steps", "total_sweeps", "wall_time", "params", "version", "error_estimate_at_peak"):
+        assert k in s
+    assert set(s["params"]) == set(CrushParams.names())
+    assert s["bonds"] == len(disk40.sides.cell_i)
+    net = res.network
+    assert set(net.snapshot) == {"peak", "pre_rupture"}
+    peak = net[net.snapshot == "peak"]
+    # the platen rows of the peak snapshot carry the peak force
+    top = peak[peak.platen == "top"]
+    assert np.isclose((top.fn1.sum()) / disk40.params["d"], s["sigma_p"], rtol=0.02)
+    # critical flags only on bonds, and some bonds are critical at the peak
+    assert not peak.critical_tension[peak.kind != "bond"].any()
+    assert peak.critical_tension.any()
+    assert set(res.bonds.break_mode[~res.bonds.intact]) <= {"tension", "shear"}
+
+
+def test_velocity_mode_runs(disk40):
+    """The paper's imposed-velocity mode: finite peak (its value is solver-dependent)."""
+    res = crush(disk40, CrushParams(mu_s=0.0, loading="velocity", strain_step=2e-5, max_steps=400))
+    assert math.isfinite(res.summary["sigma_p"]) and res.summary["sigma_p"] > 0
+
+
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(mu_s=-0.1), "mu_s"),
+        (dict(sigma_c=0.0), "sigma_c"),
+        (dict(sigma_c=float("nan")), "sigma_c"),
+        (dict(platen_friction=-1.0), "platen_friction"),
+        (dict(loading="force"), "loading"),
+        (dict(load_step=0.0), "load_step"),
+        (dict(density=-5.0), "density"),
+        (dict(tol=0.0), "tol"),
+        (dict(max_sweeps=0), "max_sweeps"),
+        (dict(norm="l2"), "norm"),
+    ],
+)
+def test_bad_crush_parameters(disk40, kw, field):
+    with pytest.raises(InputError, match=field):
+        crush(disk40, CrushParams(**kw))
