@@ -70,7 +70,8 @@ class CrushParams:
     tol: float = 1e-6
     norm: str = "quad"
     relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
-    max_sweeps: int = 20000
+    order: str = "interleaved"  # NLGS contact order: "interleaved" | "sorted"
+    max_sweeps: int = 100000
     check_every: int = 10
     strict: bool = False
     alert_factor: float = 0.05  # alert distance / d0
@@ -100,7 +101,8 @@ class CrushParams:
         _finite_number("max_stress_ratio", self.max_stress_ratio, lo=0.0, lo_open=True)
         _require(isinstance(self.max_steps, (int, np.integer)) and self.max_steps >= 1, f"max_steps must be an integer >= 1, got {self.max_steps!r}")
         SolverSettings(
-            dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every, relax=self.relax
+            dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every, relax=self.relax,
+            order=self.order,
         ).validate()
 
     @classmethod
@@ -146,7 +148,7 @@ def build(tess, params: CrushParams):
         solver=SolverSettings(
             dt=dt, tol=params.tol, max_sweeps=params.max_sweeps, check_every=params.check_every, norm=params.norm,
             strict=params.strict, alert=params.alert_factor * d0, break_velocity=vbreak, vscale=1e-3 * vbreak,
-            relax=params.relax,
+            relax=params.relax, order=params.order,
         ),
         walls=[bottom, top],
         density=rho,
@@ -206,27 +208,36 @@ def _snapshot(sim: Simulation, label: str, step: int):
 
 
 class _Progress:
-    """Status on stderr: one refreshed line on a terminal (every 0.5 s), else a
-    plain line every 10 s (so log files stay readable)."""
+    """Status on stderr: one refreshed line on a terminal (every 0.5 s); in a
+    log (not a terminal) a plain line at the start, every 10 s and at the end."""
 
     def __init__(self, enabled: bool):
         self.enabled = enabled and sys.stderr is not None
         self.tty = self.enabled and sys.stderr.isatty()
         self.every = 0.5 if self.tty else 10.0
-        self.last = time.perf_counter() if not self.tty else 0.0
+        self.last = -np.inf
+        self.pending = ""
 
-    def show(self, text: str, force: bool = False):
+    def show(self, text: str):
         if not self.enabled:
             return
         now = time.perf_counter()
-        if force or now - self.last >= self.every:
+        if now - self.last >= self.every:
             sys.stderr.write("\r" + text[:120].ljust(120) if self.tty else text + "\n")
             sys.stderr.flush()
             self.last = now
+            self.pending = ""
+        else:
+            self.pending = text
 
     def close(self):
+        if not self.enabled:
+            return
         if self.tty:
-            sys.stderr.write("\n")
+            sys.stderr.write("\r" + self.pending[:120].ljust(120) + "\n" if self.pending else "\n")
+        elif self.pending:
+            sys.stderr.write(self.pending + "\n")
+        sys.stderr.flush()
 
 
 def crush(tess, params: CrushParams | None = None, *, progress: bool = False) -> CrushResult:

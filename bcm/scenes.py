@@ -132,7 +132,9 @@ class SolverSettings:
     breaks a critical bonded side (default 1e-4 × median size / dt);
     vscale (m/s): velocity floor of the norm (default 1e-3 × break_velocity);
     extrapolate in [0, 1]: warm start r_prev + extrapolate·(last increment);
-    relax in (0, 2): over-relaxation ω of NLGS (1 = plain NLGS, the paper's).
+    relax in (0, 2): over-relaxation ω of NLGS (1 = plain NLGS, the paper's);
+    order: ``interleaved`` (consecutive updates share no body) or ``sorted``
+    (bonds by cell pair, then platen and other contacts).
     """
 
     dt: float = 1e-4
@@ -147,6 +149,7 @@ class SolverSettings:
     vscale: float | None = None
     extrapolate: float = 1.0
     relax: float = 1.0
+    order: str = "interleaved"
 
     def validate(self):
         _finite_number("solver.dt", self.dt, lo=0.0, lo_open=True)
@@ -160,6 +163,7 @@ class SolverSettings:
         _finite_number("solver.vscale", self.vscale, lo=0.0, lo_open=True, allow_none=True)
         _finite_number("solver.extrapolate", self.extrapolate, lo=0.0, hi=1.0)
         _finite_number("solver.relax", self.relax, lo=0.0, hi=1.99, lo_open=True)
+        _require(self.order in ("interleaved", "sorted"), f"solver.order must be 'interleaved' or 'sorted', got {self.order!r}")
 
 
 @dataclass

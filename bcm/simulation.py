@@ -36,7 +36,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from . import contacts as ct
-from .solver import _rel_vel, apply_impulse, nlgs
+from .solver import _rel_vel, apply_impulse, interleaved_order, nlgs, side_inverse
 
 
 class SimulationError(RuntimeError):
@@ -170,6 +170,7 @@ class Simulation:
         self.npts = np.ones(cap, dtype=np.int64)
         self.J = np.zeros((cap, 3, 4))
         self.W = np.zeros((cap, 3, 3))
+        self.Wi = np.zeros((cap, 7))
         self.gap = np.zeros((cap, 2))
         self.gv = np.zeros((cap, 2))
         self.pts = np.zeros((cap, 2, 2))
@@ -233,16 +234,21 @@ class Simulation:
             self.sp_body, self.sp_dof, self.sp_k, self.sp_x0, self.sp_v, self.pos, self.ang, self.vfree, self.inv_m,
         )
         ct.delassus(ne, self.ea, self.eb, self.npts, self.J, self.inv_m, self.W)
+        side_inverse(ne, self.npts, self.W, self.Wi)
         gap_terms(ne, self.npts, self.gap, self.bond_of, 1e-3 * s.alert, h, th, self.gv)
         ct.warm_start(
             ne, self.key, self.r, self.r_base, self.prev_key, self.prev_r, self.prev_dr, self.bond_of, self.bond_r,
             self.bond_dr, s.extrapolate,
         )
+        if s.order == "interleaved":
+            interleaved_order(ne, self.ea, self.eb, self.nb, self.order)
+        else:
+            self.order[:ne] = np.arange(ne)
         v_old = self.vel.copy()
         vel = self.vfree.copy()
         apply_all(ne, self.ea, self.eb, self.J, self.r, vel, self.inv_m)
         sweeps, Q, err, conv, bad = nlgs(
-            ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.gv, self.coh, self.mu, self.r, vel,
+            ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu, self.r, vel,
             self.inv_m, s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax,
         )
         if bad >= 0 or not np.all(np.isfinite(vel)):

@@ -179,10 +179,12 @@ def apply_impulse(J, e, a, b, dr0, dr1, dr2, vel, inv_m):
 
 
 @njit(cache=True)
-def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_sweeps, check_every, bound, vscale, relax):
+def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max_sweeps, check_every, bound, vscale, relax):
     """Run NLGS sweeps in place on ``r`` and ``vel`` (``vel`` must already
     include the warm-start impulses ``r``).
 
+    ``Wi`` (ne, 7): the packed inverse of each two-point W (from
+    :func:`side_inverse`) for the common case of a closed, sticking side;
     ``relax`` is the over-relaxation factor ω (1 = plain NLGS): each local
     solution is applied as r + ω (r_loc - r), projected back onto the
     admissible set (shifted cone).
@@ -239,9 +241,15 @@ def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_swe
                 q0 = _rel_vel(J, e, 0, vel, a, b) - w00 * r0 - w01 * r1 - w02 * r2 + gv[e, 0]
                 q1 = _rel_vel(J, e, 1, vel, a, b) - w01 * r0 - w11 * r1 - w12 * r2 + gv[e, 1]
                 q2 = _rel_vel(J, e, 2, vel, a, b) - w02 * r0 - w12 * r1 - w22 * r2
-                _, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, coh[e], mu[e], r0, r1, r2)
+                # fast path: both points closed and sticking, r = -W⁻¹ q
+                c = coh[e]
+                n0 = -(Wi[e, 0] * q0 + Wi[e, 1] * q1 + Wi[e, 2] * q2)
+                n1 = -(Wi[e, 1] * q0 + Wi[e, 3] * q1 + Wi[e, 4] * q2)
+                n2 = -(Wi[e, 2] * q0 + Wi[e, 4] * q1 + Wi[e, 5] * q2)
+                nn = n0 + n1 + 2.0 * c
+                if not (Wi[e, 6] > 0.0 and n0 + c > 0.0 and n1 + c > 0.0 and abs(n2) < mu[e] * nn):
+                    _, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu[e], r0, r1, r2)
                 if relax != 1.0:
-                    c = coh[e]
                     n0 = max(r0 + relax * (n0 - r0), -c)
                     n1 = max(r1 + relax * (n1 - r1), -c)
                     lim = mu[e] * (n0 + n1 + 2.0 * c)
@@ -284,3 +292,68 @@ def nlgs(ne, order, ea, eb, npts, J, W, gv, coh, mu, r, vel, inv_m, tol, max_swe
         if err <= tol:
             return sweep, Q, err, True, -1
     return max_sweeps, Q, err, False, -1
+
+
+@njit(cache=True)
+def interleaved_order(ne, ea, eb, nb, order):
+    """Contact order in which consecutive updates share no body.
+
+    Greedy colouring: each element takes the smallest colour not yet used at
+    either of its bodies; elements are then visited colour by colour (stable
+    within a colour). Independent consecutive updates let the CPU overlap
+    them instead of waiting on the previous update's body velocities.
+    Deterministic. Walls count as bodies like any other, so the contacts of
+    one platen spread over many colours (the last colour collects overflow).
+    """
+    maxc = 64
+    used = np.zeros((nb, maxc), dtype=np.bool_)
+    color = np.empty(ne, dtype=np.int64)
+    ncol = 0
+    for e in range(ne):
+        a = ea[e]
+        b = eb[e]
+        c = 0
+        while c < maxc - 1 and (used[a, c] or used[b, c]):
+            c += 1
+        color[e] = c
+        used[a, c] = True
+        used[b, c] = True
+        if c + 1 > ncol:
+            ncol = c + 1
+    count = np.zeros(ncol + 1, dtype=np.int64)
+    for e in range(ne):
+        count[color[e] + 1] += 1
+    for c in range(ncol):
+        count[c + 1] += count[c]
+    for e in range(ne):
+        order[count[color[e]]] = e
+        count[color[e]] += 1
+    return ncol
+
+
+@njit(cache=True)
+def side_inverse(ne, npts, W, Wi):
+    """Packed symmetric inverse (i00, i01, i02, i11, i12, i22, ok) of each two-point W.
+
+    ok = 1 when W is well conditioned enough for the closed-and-sticking fast
+    path; otherwise the exact case enumeration is always used.
+    """
+    for e in range(ne):
+        Wi[e, 6] = 0.0
+        if npts[e] != 2:
+            continue
+        a00, a01, a02 = W[e, 0, 0], W[e, 0, 1], W[e, 0, 2]
+        a11, a12, a22 = W[e, 1, 1], W[e, 1, 2], W[e, 2, 2]
+        c00 = a11 * a22 - a12 * a12
+        c01 = a02 * a12 - a01 * a22
+        c02 = a01 * a12 - a02 * a11
+        det = a00 * c00 + a01 * c01 + a02 * c02
+        if not det > 1e-12 * a00 * a11 * a22:
+            continue
+        Wi[e, 0] = c00 / det
+        Wi[e, 1] = c01 / det
+        Wi[e, 2] = c02 / det
+        Wi[e, 3] = (a00 * a22 - a02 * a02) / det
+        Wi[e, 4] = (a02 * a01 - a00 * a12) / det
+        Wi[e, 5] = (a00 * a11 - a01 * a01) / det
+        Wi[e, 6] = 1.0
