@@ -170,7 +170,7 @@ class Simulation:
         self.npts = np.ones(cap, dtype=np.int64)
         self.J = np.zeros((cap, 3, 4))
         self.W = np.zeros((cap, 3, 3))
-        self.Wi = np.zeros((cap, 7))
+        self.Wi = np.zeros((cap, 10))
         self.gap = np.zeros((cap, 2))
         self.gv = np.zeros((cap, 2))
         self.pts = np.zeros((cap, 2, 2))

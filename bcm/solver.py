@@ -183,7 +183,7 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     """Run NLGS sweeps in place on ``r`` and ``vel`` (``vel`` must already
     include the warm-start impulses ``r``).
 
-    ``Wi`` (ne, 7): the packed inverse of each two-point W (from
+    ``Wi`` (ne, 10): the packed inverse and diagonal of each two-point W (from
     :func:`side_inverse`) for the common case of a closed, sticking side;
     ``relax`` is the over-relaxation factor ω (1 = plain NLGS): each local
     solution is applied as r + ω (r_loc - r), projected back onto the
@@ -232,22 +232,28 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
                 r0 = r[e, 0]
                 r1 = r[e, 1]
                 r2 = r[e, 2]
-                w00 = W[e, 0, 0]
-                w01 = W[e, 0, 1]
-                w02 = W[e, 0, 2]
-                w11 = W[e, 1, 1]
-                w12 = W[e, 1, 2]
-                w22 = W[e, 2, 2]
-                q0 = _rel_vel(J, e, 0, vel, a, b) - w00 * r0 - w01 * r1 - w02 * r2 + gv[e, 0]
-                q1 = _rel_vel(J, e, 1, vel, a, b) - w01 * r0 - w11 * r1 - w12 * r2 + gv[e, 1]
-                q2 = _rel_vel(J, e, 2, vel, a, b) - w02 * r0 - w12 * r1 - w22 * r2
-                # fast path: both points closed and sticking, r = -W⁻¹ q
                 c = coh[e]
-                n0 = -(Wi[e, 0] * q0 + Wi[e, 1] * q1 + Wi[e, 2] * q2)
-                n1 = -(Wi[e, 1] * q0 + Wi[e, 3] * q1 + Wi[e, 4] * q2)
-                n2 = -(Wi[e, 2] * q0 + Wi[e, 4] * q1 + Wi[e, 5] * q2)
-                nn = n0 + n1 + 2.0 * c
-                if not (Wi[e, 6] > 0.0 and n0 + c > 0.0 and n1 + c > 0.0 and abs(n2) < mu[e] * nn):
+                u0 = _rel_vel(J, e, 0, vel, a, b) + gv[e, 0]
+                u1 = _rel_vel(J, e, 1, vel, a, b) + gv[e, 1]
+                u2 = _rel_vel(J, e, 2, vel, a, b)
+                # fast path: the side stays closed and sticking, r = r - W⁻¹ ũ
+                # (W itself is only read when the side changes state)
+                ok = False
+                if Wi[e, 6] > 0.0:
+                    n0 = r0 - (Wi[e, 0] * u0 + Wi[e, 1] * u1 + Wi[e, 2] * u2)
+                    n1 = r1 - (Wi[e, 1] * u0 + Wi[e, 3] * u1 + Wi[e, 4] * u2)
+                    n2 = r2 - (Wi[e, 2] * u0 + Wi[e, 4] * u1 + Wi[e, 5] * u2)
+                    ok = n0 + c > 0.0 and n1 + c > 0.0 and abs(n2) < mu[e] * (n0 + n1 + 2.0 * c)
+                if not ok:
+                    w00 = W[e, 0, 0]
+                    w01 = W[e, 0, 1]
+                    w02 = W[e, 0, 2]
+                    w11 = W[e, 1, 1]
+                    w12 = W[e, 1, 2]
+                    w22 = W[e, 2, 2]
+                    q0 = u0 - w00 * r0 - w01 * r1 - w02 * r2
+                    q1 = u1 - w01 * r0 - w11 * r1 - w12 * r2
+                    q2 = u2 - w02 * r0 - w12 * r1 - w22 * r2
                     _, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu[e], r0, r1, r2)
                 if relax != 1.0:
                     n0 = max(r0 + relax * (n0 - r0), -c)
@@ -261,8 +267,11 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
                 r[e, 1] = n1
                 r[e, 2] = n2
                 apply_impulse(J, e, a, b, d0, d1, d2, vel, inv_m)
-                dv2 += (w00 * d0) ** 2 + (w11 * d1) ** 2 + (w22 * d2) ** 2
-                wr2 += (w00 * n0) ** 2 + (w11 * n1) ** 2 + (w22 * n2) ** 2
+                g0 = Wi[e, 7]
+                g1 = Wi[e, 8]
+                g2 = Wi[e, 9]
+                dv2 += (g0 * d0) ** 2 + (g1 * d1) ** 2 + (g2 * d2) ** 2
+                wr2 += (g0 * n0) ** 2 + (g1 * n1) ** 2 + (g2 * n2) ** 2
         if not np.isfinite(dv2):
             for e in range(ne):
                 for k in range(3):
@@ -333,7 +342,8 @@ def interleaved_order(ne, ea, eb, nb, order):
 
 @njit(cache=True)
 def side_inverse(ne, npts, W, Wi):
-    """Packed symmetric inverse (i00, i01, i02, i11, i12, i22, ok) of each two-point W.
+    """Packed symmetric inverse of each two-point W and its diagonal:
+    (i00, i01, i02, i11, i12, i22, ok, w00, w11, w22).
 
     ok = 1 when W is well conditioned enough for the closed-and-sticking fast
     path; otherwise the exact case enumeration is always used.
@@ -343,6 +353,9 @@ def side_inverse(ne, npts, W, Wi):
         if npts[e] != 2:
             continue
         a00, a01, a02 = W[e, 0, 0], W[e, 0, 1], W[e, 0, 2]
+        Wi[e, 7] = a00
+        Wi[e, 8] = W[e, 1, 1]
+        Wi[e, 9] = W[e, 2, 2]
         a11, a12, a22 = W[e, 1, 1], W[e, 1, 2], W[e, 2, 2]
         c00 = a11 * a22 - a12 * a12
         c01 = a02 * a12 - a01 * a22
