@@ -181,19 +181,23 @@ def wall_elements(
 
 
 @njit(cache=True)
+def _edge(wv, start, n, i):
+    """Edge i of the polygon whose n vertices start at ``start``: origin, direction, length."""
+    x1 = wv[start + i, 0]
+    y1 = wv[start + i, 1]
+    ex = wv[start + (i + 1) % n, 0] - x1
+    ey = wv[start + (i + 1) % n, 1] - y1
+    return x1, y1, ex, ey, np.sqrt(ex * ex + ey * ey)
+
+
+@njit(cache=True)
 def _max_separation(wv, s1, e1, s2, e2):
     """Largest separation of polygon 2 from an edge of polygon 1 (SAT), and that edge."""
     n1 = e1 - s1
     best = -1e300
     best_edge = 0
     for i in range(n1):
-        x1 = wv[s1 + i, 0]
-        y1 = wv[s1 + i, 1]
-        x2 = wv[s1 + (i + 1) % n1, 0]
-        y2 = wv[s1 + (i + 1) % n1, 1]
-        ex = x2 - x1
-        ey = y2 - y1
-        ln = np.sqrt(ex * ex + ey * ey)
+        x1, y1, ex, ey, ln = _edge(wv, s1, n1, i)
         if ln == 0.0:
             continue
         nx = ey / ln
@@ -324,14 +328,7 @@ def _collide(a, b, vstart, wv, pos, alert, nb, e, cap, ea, eb, npts, J, gap, pts
         ref, inc, rs, rf, is_, if_, edge, flip = b, a, sb, fb, sa, fa, edgb, 1
     else:
         ref, inc, rs, rf, is_, if_, edge, flip = a, b, sa, fa, sb, fb, edga, 0
-    nr = rf - rs
-    x1 = wv[rs + edge, 0]
-    y1 = wv[rs + edge, 1]
-    x2 = wv[rs + (edge + 1) % nr, 0]
-    y2 = wv[rs + (edge + 1) % nr, 1]
-    tx = x2 - x1
-    ty = y2 - y1
-    ln = np.sqrt(tx * tx + ty * ty)
+    x1, y1, tx, ty, ln = _edge(wv, rs, rf - rs, edge)
     tx /= ln
     ty /= ln
     nx = ty
@@ -341,9 +338,7 @@ def _collide(a, b, vstart, wv, pos, alert, nb, e, cap, ea, eb, npts, J, gap, pts
     best = 1e300
     ie = 0
     for i in range(ni):
-        ex = wv[is_ + (i + 1) % ni, 0] - wv[is_ + i, 0]
-        ey = wv[is_ + (i + 1) % ni, 1] - wv[is_ + i, 1]
-        le = np.sqrt(ex * ex + ey * ey)
+        _, _, ex, ey, le = _edge(wv, is_, ni, i)
         if le == 0.0:
             continue
         d = (ey * nx - ex * ny) / le
