@@ -75,7 +75,7 @@ class CrushParams:
     check_every: int = 10
     strict: bool = False
     alert_factor: float = 0.05  # alert distance / d0
-    stop_fraction: float = 0.3  # stop once σ_F < stop_fraction · peak and the bond graph split
+    stop_fraction: float = 0.5  # stop once σ_F < stop_fraction · peak and the bond graph split
     full_curve: bool = False  # run to max_strain instead of stopping after failure
     max_strain: float = 0.05  # end of a full curve (and of any velocity-mode run)
     max_stress_ratio: float = 30.0  # spring mode: give up when the spring force exceeds this × σc d
