@@ -71,7 +71,7 @@ class CrushParams:
     norm: str = "quad"
     relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
     order: str = "interleaved"  # NLGS contact order: "interleaved" | "sorted"
-    max_sweeps: int = 100000
+    max_sweeps: int = 400000  # the break-up steps need up to ~1.5e5 sweeps at n_v = 200
     check_every: int = 10
     strict: bool = False
     alert_factor: float = 0.05  # alert distance / d0
