@@ -1,0 +1,35 @@
+# Reduced run of the whole chain (every figure and table) in < 5 min on 2 cores:
+#   snakemake -c2 --configfile config/smoke.yaml
+# Overlays config/config.yaml (nested keys merge, lists replace). Tiny disks, a coarse load step
+# (0.01 sigma_c per step) and max_stress_ratio 6, so a disk that does not fail stops after ~600 steps.
+# The numbers are NOT the paper's: this checks the machinery, not the physics.
+crush:
+  load_step: 0.01
+  max_stress_ratio: 6.0
+stats:
+  n_boot: 300
+fig1: {n_v: 40}
+fig4: {n_v: 30, crush: {mu_s: 0.0}}
+fig5:
+  n_v: 20
+  sigma_c: [1.0e+6, 1.0e+7]
+fig6:
+  n_v: 25
+  samples: 3
+  mu_s: [0.0, 0.5, 1.0]
+fig7:
+  n_v: 30
+  lam: [0.0, 0.8]
+  samples: 4
+fig8: {n_v: 30, crush: {mu_s: 0.0}}
+fig9:
+  samples: 3
+  const_d:
+    d: 0.01
+    d0: [1.9e-3, 1.5e-3]
+    lam: [0.8, 0.0]
+  const_d0:
+    d0: 1.5e-3
+    d: [0.008, 0.012]
+    lam: [0.8]
+  crush: {mu_s: 0.0}

@@ -1,0 +1,183 @@
+"""The Snakemake workflow on the smoke config, in a temporary copy of the project.
+
+One real smoke run (module fixture, ~4 min on 2 cores) is shared by all tests; the rest are dry
+runs (-n) that read the plan: which jobs would run, and which would come from the
+between-workflow cache. The copy holds Snakefile, workflow/, config/, profiles/ and bcm/: the
+crush and tessellate scripts import the bcm/ next to the Snakefile, i.e. exactly the sources
+hashed into the cache keys, so editing the copy's engine is a real engine edit.
+"""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+FIGS = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
+SMOKE = ["--configfile", "config/smoke.yaml"]
+FROM_CACHE = "will be obtained from global between-workflow cache"
+
+pytestmark = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
+
+
+def smk(wf, *args, check=True):
+    env = dict(os.environ, SNAKEMAKE_OUTPUT_CACHE=str(wf / ".cache" / "snakemake"))
+    p = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=wf, env=env, capture_output=True, text=True)
+    out = p.stdout + p.stderr
+    if check and p.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed ({p.returncode}):\n{out[-4000:]}")
+    return p.returncode, out
+
+
+def plan(wf, *args):
+    """Dry run -> ({rule: count}, output text)."""
+    _, out = smk(wf, "-n", "-c2", *SMOKE, *args)
+    counts = {}
+    if "Job stats" in out:
+        for m in re.finditer(r"^([A-Za-z_][\w]*)\s+(\d+)$", out.split("Job stats", 1)[1], re.M):
+            counts.setdefault(m.group(1), int(m.group(2)))
+    return counts, out
+
+
+@pytest.fixture(scope="module")
+def wf(tmp_path_factory):
+    wf = tmp_path_factory.mktemp("wf")
+    for name in ("Snakefile", "workflow", "config", "profiles", "bcm"):
+        src = REPO / name
+        if src.is_dir():
+            shutil.copytree(src, wf / name, ignore=shutil.ignore_patterns("*.pyc"))  # keeps Numba's cache
+        else:
+            shutil.copy2(src, wf / name)
+    t0 = time.perf_counter()
+    smk(wf, "-c2", *SMOKE)
+    wf.joinpath("smoke_wall_time.txt").write_text(f"{time.perf_counter() - t0:.1f}\n")
+    return wf
+
+
+def test_chain_writes_every_figure_and_table(wf):
+    for f in FIGS:
+        for p in (f"results/figures/{f}.png", f"results/figures/{f}.pdf", f"results/tables/{f}.csv"):
+            assert (wf / p).stat().st_size > 0, p
+    text = (wf / "results/summary.md").read_text()
+    assert "| quantity | ours | interval | paper |" in text and "Weibull m" in text
+    assert float((wf / "smoke_wall_time.txt").read_text()) < 300
+
+
+def test_second_run_does_nothing(wf):
+    _, out = smk(wf, "-c2", *SMOKE)
+    assert "Nothing to be done" in out
+
+
+def test_cache_hits_for_all_simulations_after_deleting_results(wf):
+    shutil.move(wf / "results", wf / "results.kept")
+    try:
+        counts, out = plan(wf)
+        n_sim = counts["crush"] + counts["tessellate"]
+        assert counts["crush"] == 39 and n_sim > 39
+        assert out.count(FROM_CACHE) == n_sim
+        assert "will be written to global between-workflow cache" not in out
+    finally:
+        shutil.rmtree(wf / "results", ignore_errors=True)
+        shutil.move(wf / "results.kept", wf / "results")
+
+
+def test_changing_one_mu_reruns_exactly_those_simulations(wf):
+    (wf / "mu.yaml").write_text("fig6: {mu_s: [0.0, 0.4, 1.0]}\n")  # smoke: [0.0, 0.5, 1.0]
+    counts, out = plan(wf, "--configfile", "config/smoke.yaml", "mu.yaml")
+    samples = 3
+    assert counts.get("crush") == samples and "tessellate" not in counts
+    crushed = re.findall(r"output: (results/crush/\S+?)/run\.summary\.json", out)
+    assert len(crushed) == samples and all("/mu0.4_" in c for c in crushed)
+    assert out.count("will be written to global between-workflow cache") == samples
+
+
+def test_editing_a_figure_script_reruns_no_simulation(wf):
+    script = wf / "workflow/scripts/fig6.py"
+    keep = script.read_text()
+    try:
+        script.write_text(keep + "\n# an edit\n")
+        counts, _ = plan(wf)
+        assert counts.get("figure") == 1 and "crush" not in counts and "tessellate" not in counts
+    finally:
+        script.write_text(keep)
+    assert "Nothing to be done" in plan(wf)[1]  # content checksum: back to up to date
+
+
+def test_editing_the_engine_reruns_the_simulations_and_reverting_reuses_them(wf):
+    src = wf / "bcm/solver.py"
+    keep = src.read_text()
+    try:
+        src.write_text(keep + "\n# an edit\n")
+        counts, out = plan(wf)
+        assert counts.get("crush") == 39  # every simulation ...
+        assert "tessellate" not in counts  # ... but not the tessellations (solver.py is not theirs)
+        assert FROM_CACHE not in out  # new cache keys
+    finally:
+        src.write_text(keep)
+    assert "Nothing to be done" in plan(wf)[1]
+    # a module no simulation imports is not in the key
+    cli = wf / "bcm/cli.py"
+    keep = cli.read_text()
+    try:
+        cli.write_text(keep + "\n# an edit\n")
+        assert "Nothing to be done" in plan(wf)[1]
+    finally:
+        cli.write_text(keep)
+
+
+def test_two_seeds_give_two_different_results(wf):
+    runs = sorted((wf / "results/crush").glob("d0.01_nv30_lam0_s100[12]/*/run.summary.json"))
+    assert len(runs) == 2
+    s = [json.loads(p.read_text()) for p in runs]
+    assert s[0]["tessellation"]["seed"] != s[1]["tessellation"]["seed"]
+    assert s[0]["sigma_p"] != s[1]["sigma_p"]
+    assert os.path.realpath(runs[0]) != os.path.realpath(runs[1])  # distinct cache entries
+    t = [wf / f"results/tess/d0.01_nv30_lam0_s100{k}.parquet" for k in (1, 2)]
+    assert os.path.realpath(t[0]) != os.path.realpath(t[1])
+    assert t[0].read_bytes() != t[1].read_bytes()
+
+
+@pytest.mark.parametrize("overlay, key", [("fig6: {mu_sx: [0.1]}\n", "mu_sx"),
+                                          ("crush: {load_step: 5.0}\n", "load_step"),
+                                          ("fig7: {lam: [0.0, 0.95]}\n", "0.95")])
+def test_bad_config_fails_before_any_job_naming_the_key(wf, overlay, key):
+    (wf / "bad.yaml").write_text(overlay)
+    rc, out = smk(wf, "-n", "-c2", "--configfile", "config/smoke.yaml", "bad.yaml", check=False)
+    assert rc != 0
+    assert key in out and "validat" in out.lower()
+    assert "rule crush" not in out and "Job stats" not in out
+
+
+def test_full_config_plans_every_figure(wf):
+    rc, out = smk(wf, "-n", "-c2", "--cache", "--config", "unused=1", check=False)  # unknown key -> error
+    assert rc != 0 and "unused" in out
+    counts, out = plan(wf, "--configfile", "config/config.yaml")
+    assert "Job stats" in out
+    _, out = smk(wf, "-n", "-c2")
+    for f in FIGS:
+        assert f"results/figures/{f}.pdf" in out
+    assert "results/summary.md" in out
+    assert re.search(r"^crush\s+522$", out, re.M)
+
+
+def test_lint_and_snakefmt():
+    p = subprocess.run([sys.executable, "-m", "snakemake", "--lint"], cwd=REPO, capture_output=True, text=True)
+    assert p.returncode == 0 and "Congratulations" in p.stdout + p.stderr, p.stdout + p.stderr
+    fmt = shutil.which("snakefmt")
+    if fmt is None:
+        pytest.skip("snakefmt not installed")
+    p = subprocess.run([fmt, "--check", "Snakefile", "workflow/"], cwd=REPO, capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_slurm_profile_dry_runs(wf):
+    pytest.importorskip("snakemake_executor_plugin_slurm")
+    _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm", *SMOKE)
+    assert "Nothing to be done" in out or "Job stats" in out
+    _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm")
+    assert re.search(r"^crush\s+522$", out, re.M)

@@ -1,0 +1,61 @@
+# One Parquet per figure: every run's summary (one row per run, flattened) plus, as list
+# columns, the series / contact network / cell outlines that figure needs.
+
+AGG_NEEDS = {
+    "fig4": {"series": [], "network": True, "tess": True},
+    "fig5": {"series": ["strain", "sigma_F"], "network": False, "tess": False},
+    "fig6": {"series": [], "network": False, "tess": False},
+    "fig7": {"series": [], "network": False, "tess": False},
+    "fig8": {"series": [], "network": True, "tess": True},
+    "fig9": {"series": [], "network": False, "tess": False},
+}
+
+
+rule aggregate_fig1:
+    input:
+        tess=lambda w: [f"results/tess/{t['tess']}.parquet" for t in FIG_TESS["fig1"]],
+        script="workflow/scripts/aggregate_tess.py",
+    output:
+        "results/aggregate/fig1.parquet",
+    log:
+        "results/logs/aggregate/fig1.log",
+    conda:
+        "../envs/bcm.yaml"
+    params:
+        runs=lambda w: FIG_TESS["fig1"],
+    script:
+        "../scripts/aggregate_tess.py"
+
+
+rule aggregate:
+    input:
+        summary=lambda w: fig_run_files(w.fig, "summary.json"),
+        series=lambda w: (
+            fig_run_files(w.fig, "series.parquet")
+            if AGG_NEEDS[w.fig]["series"]
+            else []
+        ),
+        network=lambda w: (
+            fig_run_files(w.fig, "network.parquet")
+            if AGG_NEEDS[w.fig]["network"]
+            else []
+        ),
+        tess=lambda w: (
+            [f"results/tess/{RUNS[r['run']]['tess']}.parquet" for r in FIG_RUNS[w.fig]]
+            if AGG_NEEDS[w.fig]["tess"]
+            else []
+        ),
+        script="workflow/scripts/aggregate.py",
+    output:
+        "results/aggregate/{fig}.parquet",
+    log:
+        "results/logs/aggregate/{fig}.log",
+    wildcard_constraints:
+        fig="fig4|fig5|fig6|fig7|fig8|fig9",
+    conda:
+        "../envs/bcm.yaml"
+    params:
+        runs=lambda w: FIG_RUNS[w.fig],
+        needs=lambda w: AGG_NEEDS[w.fig],
+    script:
+        "../scripts/aggregate.py"

@@ -1,0 +1,173 @@
+# Planning: turn the validated config into the tessellations and crushes every figure needs.
+# Every simulation determinant ends up in a rule's params: (see docs/workflow.md, "Caching").
+import ast
+import hashlib
+import os
+import json
+import sys
+from glob import glob
+
+import numba
+import numpy
+
+from bcm.brazilian import CrushParams
+
+
+def engine_sources(*roots):
+    """bcm/ modules imported (transitively, statically) by the given modules, plus bcm/__init__.py.
+
+    Only the code a simulation runs is in its cache key: editing e.g. bcm/cli.py or a module of
+    the accuracy study does not invalidate the simulations, editing the solver does.
+    """
+    todo, seen = [f"bcm/{r}.py" for r in roots] + ["bcm/__init__.py"], set()
+    while todo:
+        f = todo.pop()
+        if f in seen or not os.path.exists(f):
+            continue
+        seen.add(f)
+        for node in ast.walk(ast.parse(open(f).read())):
+            if isinstance(node, ast.ImportFrom):
+                if node.level == 1 or (node.module or "").split(".")[0] == "bcm":
+                    mod = (node.module or "").removeprefix("bcm").lstrip(".")
+                    if mod:
+                        todo.append(f"bcm/{mod.split('.')[0]}.py")
+                    todo += [f"bcm/{a.name}.py" for a in node.names]
+            elif isinstance(node, ast.Import):
+                todo += [
+                    f"bcm/{a.name.split('.')[1]}.py"
+                    for a in node.names
+                    if a.name.startswith("bcm.")
+                ]
+    return sorted(seen)
+
+
+ENGINE_TESS = engine_sources("tessellation", "io")
+ENGINE = engine_sources("brazilian", "tessellation", "io", "limit")
+VERSIONS = {
+    "python": ".".join(map(str, sys.version_info[:3])),
+    "numpy": numpy.__version__,
+    "numba": numba.__version__,
+}
+CRUSH_DEFAULTS = {
+    k: v for k, v in vars(CrushParams()).items()
+}  # every CrushParams field, engine defaults
+FIGURES = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
+
+
+def _fmt(x):
+    return format(x, "g")
+
+
+def _digest(obj, n=10):
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()[:n]
+
+
+TESS = {}  # tessellation id -> generate() arguments
+RUNS = {}  # run id "tess/cp" -> {"tess": id, "crush": full CrushParams dict}
+FIG_RUNS = {f: [] for f in FIGURES}  # figure -> [{"run": id, labels...}]
+FIG_TESS = {f: [] for f in FIGURES}  # figure -> [{"tess": id, labels...}]
+
+
+def tess_id(lam, seed, n_v=None, d0=None, d=None):
+    d = config["d"] if d is None else d
+    spec = {
+        "d": float(d),
+        "n_v": None if n_v is None else int(n_v),
+        "d0": None if d0 is None else float(d0),
+        "lam": float(lam),
+        "seed": int(seed),
+        "boundary_sides": config.get("boundary_sides"),
+        "pole": config["pole"],
+    }
+    size = f"nv{n_v}" if n_v is not None else f"d0{_fmt(d0)}"
+    tid = f"d{_fmt(d)}_{size}_lam{_fmt(lam)}_s{seed}"
+    TESS[tid] = spec
+    return tid
+
+
+def run_id(tid, fig, snapshots=False, **over):
+    crush = dict(CRUSH_DEFAULTS)
+    crush.update(config["crush"])
+    crush.update(config[fig].get("crush", {}))
+    crush.update(over)
+    crush["snapshots"] = bool(snapshots)
+    crush = {k: crush[k] for k in CrushParams.names()}
+    cp = f"mu{_fmt(crush['mu_s'])}_sc{_fmt(crush['sigma_c'])}_{_digest(crush)}"
+    rid = f"{tid}/{cp}"
+    RUNS[rid] = {"tess": tid, "crush": crush}
+    return rid
+
+
+def _plan():
+    c = config["fig1"]
+    for lam in c["lam"]:
+        FIG_TESS["fig1"].append(
+            {"tess": tess_id(lam, c["seed"], n_v=c["n_v"]), "lam": lam}
+        )
+    c = config["fig4"]
+    for lam in c["lam"]:
+        t = tess_id(lam, c["seed"], n_v=c["n_v"])
+        FIG_RUNS["fig4"].append({"run": run_id(t, "fig4", snapshots=True), "lam": lam})
+    c = config["fig5"]
+    for k in range(c["samples"]):
+        t = tess_id(c["lam"], c["seed"] + k, n_v=c["n_v"])
+        for sc in c["sigma_c"]:
+            FIG_RUNS["fig5"].append(
+                {"run": run_id(t, "fig5", sigma_c=sc), "sigma_c_set": sc, "sample": k}
+            )
+    c = config["fig6"]
+    for k in range(c["samples"]):
+        t = tess_id(c["lam"], c["seed"] + k, n_v=c["n_v"])
+        for mu in c["mu_s"]:
+            FIG_RUNS["fig6"].append(
+                {"run": run_id(t, "fig6", mu_s=mu), "mu_s_set": mu, "sample": k}
+            )
+    c = config["fig7"]
+    for lam in c["lam"]:
+        for k in range(c["samples"]):
+            t = tess_id(lam, c["seed"] + k, n_v=c["n_v"])
+            FIG_RUNS["fig7"].append({"run": run_id(t, "fig7"), "lam": lam, "sample": k})
+    c = config["fig8"]
+    t = tess_id(c["lam"], c["seed"], n_v=c["n_v"])
+    FIG_RUNS["fig8"].append({"run": run_id(t, "fig8", snapshots=True), "lam": c["lam"]})
+    c = config["fig9"]
+    cd, cd0 = c["const_d"], c["const_d0"]
+    combos = [("const_d", cd["d"], d0, lam) for lam in cd["lam"] for d0 in cd["d0"]]
+    combos += [("const_d0", d, cd0["d0"], lam) for lam in cd0["lam"] for d in cd0["d"]]
+    for series, d, d0, lam in combos:
+        for k in range(c["samples"]):
+            t = tess_id(lam, c["seed"] + k, d0=d0, d=d)
+            FIG_RUNS["fig9"].append(
+                {
+                    "run": run_id(t, "fig9"),
+                    "series": series,
+                    "d": d,
+                    "d0": d0,
+                    "lam": lam,
+                    "sample": k,
+                }
+            )
+
+
+_plan()
+
+
+def tess_params(wildcards):
+    return {**TESS[wildcards.tess], "versions": VERSIONS}
+
+
+def crush_params(wildcards):
+    rid = f"{wildcards.tess}/{wildcards.cp}"
+    return {
+        "crush": RUNS[rid]["crush"],
+        "tessellation": TESS[wildcards.tess],
+        "versions": VERSIONS,
+    }
+
+
+def crush_prefix(rid):
+    return f"results/crush/{rid}/run"
+
+
+def fig_run_files(fig, ext):
+    return [f"{crush_prefix(r['run'])}.{ext}" for r in FIG_RUNS[fig]]

@@ -1,0 +1,32 @@
+# One job per tessellation x material and loading parameters. Cached between workflows: every
+# determinant is in params: (all CrushParams fields, the tessellation's generate() arguments with
+# its seed, python/numpy/numba versions); the engine sources and the script are named inputs so
+# their content is in the key. No benchmark: (incompatible with cache:); timings are in
+# run.summary.json (wall_time) instead.
+
+
+rule crush:
+    input:
+        tess="results/tess/{tess}.parquet",
+        engine=ENGINE,
+        script="workflow/scripts/crush.py",
+    output:
+        multiext(
+            "results/crush/{tess}/{cp}/run",
+            ".summary.json",
+            ".series.parquet",
+            ".network.parquet",
+            ".bonds.parquet",
+        ),
+    log:
+        "results/logs/crush/{tess}/{cp}.log",
+    cache: "omit-software"
+    conda:
+        "../envs/bcm.yaml"
+    resources:
+        runtime=240,
+        mem_mb=2000,
+    params:
+        run=crush_params,
+    script:
+        "../scripts/crush.py"

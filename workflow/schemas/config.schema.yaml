@@ -1,0 +1,149 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: bcm workflow configuration (see config/config.yaml for the meaning of every key)
+type: object
+additionalProperties: false
+required: [d, pole, crush, stats, fig1, fig4, fig5, fig6, fig7, fig8, fig9]
+$defs:
+  pos: {type: number, exclusiveMinimum: 0}
+  lam: {type: number, minimum: 0, exclusiveMaximum: 0.83}
+  seed: {type: integer, minimum: 0}
+  samples: {type: integer, minimum: 1}
+  nv: {type: integer, minimum: 2}
+  lamlist:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {$ref: "#/$defs/lam"}
+  crush:
+    description: fields of bcm.brazilian.CrushParams (snapshots is set by the workflow)
+    type: object
+    additionalProperties: false
+    properties:
+      sigma_c: {$ref: "#/$defs/pos"}
+      mu_s: {type: number, minimum: 0}
+      platen_friction: {type: number, minimum: 0}
+      density: {$ref: "#/$defs/pos"}
+      loading: {enum: [spring, velocity]}
+      load_step: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      strain_step: {type: number, exclusiveMinimum: 0, maximum: 0.01}
+      spring_period: {type: number, minimum: 2}
+      platen_mass_ratio: {$ref: "#/$defs/pos"}
+      dt: {oneOf: [{type: "null"}, {$ref: "#/$defs/pos"}]}
+      dt_factor: {$ref: "#/$defs/pos"}
+      break_velocity_factor: {$ref: "#/$defs/pos"}
+      tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      norm: {enum: [quad, bound]}
+      relax: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
+      order: {enum: [interleaved, sorted]}
+      max_sweeps: {type: integer, minimum: 1}
+      check_every: {type: integer, minimum: 1}
+      strict: {type: boolean}
+      alert_factor: {$ref: "#/$defs/pos"}
+      stop_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      full_curve: {type: boolean}
+      max_strain: {$ref: "#/$defs/pos"}
+      max_stress_ratio: {$ref: "#/$defs/pos"}
+      max_steps: {type: integer, minimum: 1}
+properties:
+  d: {$ref: "#/$defs/pos"}
+  pole: {enum: [flat, vertex]}
+  boundary_sides: {oneOf: [{type: "null"}, {type: integer, minimum: 3}]}
+  crush: {$ref: "#/$defs/crush"}
+  stats:
+    type: object
+    additionalProperties: false
+    required: [ci, n_boot, seed]
+    properties:
+      ci: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      n_boot: {type: integer, minimum: 50}
+      seed: {$ref: "#/$defs/seed"}
+  fig1:
+    type: object
+    additionalProperties: false
+    required: [n_v, lam, seed]
+    properties:
+      n_v: {$ref: "#/$defs/nv"}
+      lam: {$ref: "#/$defs/lamlist"}
+      seed: {$ref: "#/$defs/seed"}
+  fig4:
+    type: object
+    additionalProperties: false
+    required: [n_v, lam, seed]
+    properties:
+      n_v: {$ref: "#/$defs/nv"}
+      lam: {$ref: "#/$defs/lamlist"}
+      seed: {$ref: "#/$defs/seed"}
+      crush: {$ref: "#/$defs/crush"}
+  fig5:
+    type: object
+    additionalProperties: false
+    required: [n_v, lam, seed, samples, sigma_c]
+    properties:
+      n_v: {$ref: "#/$defs/nv"}
+      lam: {$ref: "#/$defs/lam"}
+      seed: {$ref: "#/$defs/seed"}
+      samples: {$ref: "#/$defs/samples"}
+      sigma_c:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/pos"}
+      crush: {$ref: "#/$defs/crush"}
+  fig6:
+    type: object
+    additionalProperties: false
+    required: [n_v, lam, seed, samples, mu_s]
+    properties:
+      n_v: {$ref: "#/$defs/nv"}
+      lam: {$ref: "#/$defs/lam"}
+      seed: {$ref: "#/$defs/seed"}
+      samples: {$ref: "#/$defs/samples"}
+      mu_s:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, minimum: 0}
+      crush: {$ref: "#/$defs/crush"}
+  fig7:
+    type: object
+    additionalProperties: false
+    required: [n_v, lam, seed, samples]
+    properties:
+      n_v: {$ref: "#/$defs/nv"}
+      lam: {$ref: "#/$defs/lamlist"}
+      seed: {$ref: "#/$defs/seed"}
+      samples: {type: integer, minimum: 3}
+      crush: {$ref: "#/$defs/crush"}
+  fig8:
+    type: object
+    additionalProperties: false
+    required: [n_v, lam, seed]
+    properties:
+      n_v: {$ref: "#/$defs/nv"}
+      lam: {$ref: "#/$defs/lam"}
+      seed: {$ref: "#/$defs/seed"}
+      crush: {$ref: "#/$defs/crush"}
+  fig9:
+    type: object
+    additionalProperties: false
+    required: [seed, samples, const_d, const_d0]
+    properties:
+      seed: {$ref: "#/$defs/seed"}
+      samples: {type: integer, minimum: 2}
+      const_d:
+        type: object
+        additionalProperties: false
+        required: [d, d0, lam]
+        properties:
+          d: {$ref: "#/$defs/pos"}
+          d0: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/pos"}}
+          lam: {$ref: "#/$defs/lamlist"}
+      const_d0:
+        type: object
+        additionalProperties: false
+        required: [d0, d, lam]
+        properties:
+          d0: {$ref: "#/$defs/pos"}
+          d: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/pos"}}
+          lam: {$ref: "#/$defs/lamlist"}
+      crush: {$ref: "#/$defs/crush"}

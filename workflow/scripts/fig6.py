@@ -1,0 +1,50 @@
+"""Fig 6: <sigma_p>/sigma_c vs mu_s with standard-deviation bars.
+
+Runs that did not fail ("no_failure": the disk held up to max_stress_ratio x sigma_c) are
+right-censored: they are not in the mean (which is over failed runs) but are drawn as open
+triangles at the stress they held, and the fraction that failed is written at each point.
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(snakemake.input.lib)))
+import figlib  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+figlib.style()
+ci = snakemake.params.stats["ci"]
+df = pd.read_parquet(snakemake.input.data)
+rows = []
+for mu, g in df.groupby("mu_s_set"):
+    f = g[figlib.failed(g)]
+    y = f.sigma_p_over_sigma_c.to_numpy()
+    mean, lo, hi = figlib.mean_ci(y, ci)
+    rows.append(dict(mu_s=mu, n=len(g), n_failed=len(f), fraction_failed=len(f) / len(g), mean=mean,
+                     std=float(y.std(ddof=1)) if len(y) > 1 else np.nan, ci_lo=lo, ci_hi=hi,
+                     min=float(y.min()) if len(y) else np.nan, max=float(y.max()) if len(y) else np.nan,
+                     censored_at_min=float(g[~figlib.failed(g)].sigma_p_over_sigma_c.min()) if len(f) < len(g) else np.nan,
+                     limit_mean_bounded=float(g[g.limit_status == "bounded"].limit_sigma_over_sigma_c.mean())
+                     if (g.limit_status == "bounded").any() else np.nan,
+                     limit_n_unbounded=int((g.limit_status != "bounded").sum())))
+t = pd.DataFrame(rows)
+fig, ax = plt.subplots(figsize=(5.5, 4.2))
+ax.errorbar(t.mu_s, t["mean"], yerr=t["std"], fmt="o-", color="tab:blue", capsize=3,
+            label=r"failed runs: mean $\pm$ s.d.")
+nf = df[~figlib.failed(df)]
+if len(nf):
+    ax.plot(nf.mu_s_set, nf.sigma_p_over_sigma_c, "^", mfc="none", color="tab:red", ms=6,
+            label="did not fail (censored: held at least this)")
+for _, r in t.iterrows():
+    if r.fraction_failed < 1:
+        ax.annotate(f"{r.n_failed}/{r.n}", (r.mu_s, r["mean"] if np.isfinite(r["mean"]) else 0), textcoords="offset points",
+                    xytext=(4, -12), fontsize=7)
+ax.plot([0, 1], [figlib.PAPER["sp_mu0"], figlib.PAPER["sp_mu1"]], "k*", ms=9, label="paper (Fig. 6 end points)")
+ax.set_xlabel(r"$\mu_s$")
+ax.set_ylabel(r"$\langle\sigma_p\rangle/\sigma_c$")
+r0 = df.iloc[0]
+ax.set_title(rf"$\sigma_c$ = {r0.p_sigma_c / 1e6:g} MPa, $\lambda$ = {r0.tess_lam:g}, $n_v$ = {int(r0.tess_n_v)}", fontsize=10)
+ax.legend(fontsize=7, loc="upper left")
+figlib.save(fig, snakemake)
+t.to_csv(snakemake.output.table, index=False)

@@ -1,0 +1,86 @@
+"""results/summary.md: each headline number, ours with its interval next to the paper's."""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(snakemake.input.lib)))
+import figlib  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+ci = snakemake.params.stats["ci"]
+t6, t7, t9 = (pd.read_csv(p) for p in snakemake.input.tables)
+agg6 = pd.read_parquet(snakemake.input.fig6)
+P = figlib.PAPER
+rows = []
+
+
+def row(name, ours, lo, hi, paper, note=""):
+    if not np.isfinite(ours):
+        verdict = "no estimate (see note)"
+    elif np.isfinite(lo) and np.isfinite(hi):
+        verdict = "yes" if lo <= paper <= hi else ("no: paper below" if paper < lo else "no: paper above")
+    else:
+        verdict = "no interval"
+    rows.append((name, ours, lo, hi, paper, verdict, note))
+
+
+for mu, key in ((0.0, "sp_mu0"), (1.0, "sp_mu1")):
+    r = t6[np.isclose(t6.mu_s, mu)]
+    if len(r):
+        r = r.iloc[0]
+        note = f"{int(r.n_failed)}/{int(r.n)} failed"
+        if r.n_failed < r.n:
+            note += f"; the others held >= {r.censored_at_min:.2f} (censored, not in the mean)"
+        if np.isfinite(r.limit_mean_bounded):
+            note += f"; mean LP bound {r.limit_mean_bounded:.2f}"
+        if r.limit_n_unbounded:
+            note += f"; LP unbounded for {int(r.limit_n_unbounded)}"
+        row(f"<sigma_p>/sigma_c at mu_s = {mu:g} (Fig 6)", r["mean"], r.ci_lo, r.ci_hi, P[key], note)
+    else:
+        row(f"<sigma_p>/sigma_c at mu_s = {mu:g} (Fig 6)", np.nan, np.nan, np.nan, P[key], "mu_s not in this config")
+for lam, key in ((0.0, "m_lam0"), (0.8, "m_lam08")):
+    r = t7[np.isclose(t7.lam, lam)]
+    if len(r):
+        r = r.iloc[0]
+        row(f"Weibull m at lambda = {lam:g} (Fig 7)", r.m, r.m_lo, r.m_hi, P[key],
+            f"N = {int(r.n)} ({int(r.n_failed)} failed); MLE {r.m_mle:.2f} x (N-2)/(N-0.68)")
+    else:
+        row(f"Weibull m at lambda = {lam:g} (Fig 7)", np.nan, np.nan, np.nan, P[key], "lambda not in this config")
+fits = t9[t9.kind == "fit"].set_index("fit")
+for lab, key, name in (("lam0.8_all", "b_lam08", "b at lambda = 0.8, all (d, d0) combinations (Fig 9a)"),
+                       ("lam0_const_d_b", "b_lam0", "b at lambda = 0, constant d (Fig 9b)")):
+    if lab in fits.index:
+        r = fits.loc[lab]
+        row(name, r.b, r.b_lo, r.b_hi, P[key], f"{int(r.points)} n_v points in the fit; bootstrap interval")
+    else:
+        row(name, np.nan, np.nan, np.nan, P[key], "not in this config")
+# sigma_p = sigma_w Gamma(1 + 1/m): ours is the ratio <sigma_p> / (sigma_w Gamma(1+1/m)); the paper: 1.
+for _, r in t7.iterrows():
+    ratio = r.sigma_p_mean / r.sigma_p_pred if np.isfinite(r.sigma_p_pred) else np.nan
+    # interval from the sigma_w interval and the sampling error of the mean
+    se = r.sigma_p_std / math.sqrt(max(r.n_failed, 1)) if np.isfinite(r.sigma_p_std) else np.nan
+    z = 1.959963984540054 if abs(ci - 0.95) < 1e-9 else __import__("scipy.stats").stats.norm.ppf(0.5 + ci / 2)
+    lo = (r.sigma_p_mean - z * se) / (r.sigma_w_hi * math.gamma(1 + 1 / r.m)) if np.isfinite(se) else np.nan
+    hi = (r.sigma_p_mean + z * se) / (r.sigma_w_lo * math.gamma(1 + 1 / r.m)) if np.isfinite(se) else np.nan
+    row(f"<sigma_p> / (sigma_w Gamma(1+1/m)) at lambda = {r.lam:g} (Fig 7c, Eq. 4)", ratio, lo, hi, 1.0,
+        "paper: 'excellent agreement', i.e. 1")
+
+cfg = agg6.iloc[0]
+lines = [
+    "# Summary: ours vs Nguyen et al. (2015)",
+    "",
+    f"Intervals are {ci:.0%}. sigma_p is the peak of F/d. Runs that did not fail (status no_failure, "
+    f"the disk held up to the max stress) are treated as right-censored, never dropped. "
+    f"Fig 6 run settings: load_step {cfg.p_load_step:g}, tol {cfg.p_tol:g}, max_stress_ratio {cfg.p_max_stress_ratio:g}, "
+    f"loading {cfg.p_loading}, platen friction {cfg.p_platen_friction:g}.",
+    "",
+    "| quantity | ours | interval | paper | paper's value in our interval? | note |",
+    "|---|---|---|---|---|---|",
+]
+for name, ours, lo, hi, paper, verdict, note in rows:
+    iv = f"[{lo:.3g}, {hi:.3g}]" if np.isfinite(lo) and np.isfinite(hi) else "n/a"
+    lines.append(f"| {name} | {ours:.3g} | {iv} | {paper:g} | {verdict} | {note} |")
+lines += ["", "Per-figure numbers: results/tables/figN.csv.", ""]
+with open(snakemake.output[0], "w") as f:
+    f.write("\n".join(lines))
