@@ -38,13 +38,13 @@ if len(nf):
             label="did not fail (censored: held at least this)")
 for _, r in t.iterrows():
     if r.fraction_failed < 1:
-        ax.annotate(f"{r.n_failed}/{r.n}", (r.mu_s, r["mean"] if np.isfinite(r["mean"]) else 0), textcoords="offset points",
+        ax.annotate(f"{int(r.n_failed)}/{int(r.n)}", (r.mu_s, r["mean"] if np.isfinite(r["mean"]) else 0), textcoords="offset points",
                     xytext=(4, -12), fontsize=7)
 ax.plot([0, 1], [figlib.PAPER["sp_mu0"], figlib.PAPER["sp_mu1"]], "k*", ms=9, label="paper (Fig. 6 end points)")
 ax.set_xlabel(r"$\mu_s$")
 ax.set_ylabel(r"$\langle\sigma_p\rangle/\sigma_c$")
 r0 = df.iloc[0]
 ax.set_title(rf"$\sigma_c$ = {r0.p_sigma_c / 1e6:g} MPa, $\lambda$ = {r0.tess_lam:g}, $n_v$ = {int(r0.tess_n_v)}", fontsize=10)
-ax.legend(fontsize=7, loc="upper left")
+ax.legend(fontsize=7, loc="center right")
 figlib.save(fig, snakemake)
 t.to_csv(snakemake.output.table, index=False)
