@@ -252,6 +252,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_out(p, "series.parquet, bodies.parquet, bonds.parquet, summary.json")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=cmd_run)
+
+    from .cli_limit import add_limit_parser
+
+    add_limit_parser(sub)
     return parser
 
 

@@ -159,7 +159,10 @@ class Simulation:
         self.vfree = np.empty_like(self.vel)
         self.inv_m = np.empty_like(self.inv_m0)
         self.n_components = self._components()
-        self.detect_polygons = self.always_detect or self.n_components > 1
+        # Polygon-polygon detection only when something can meet: several bonded
+        # bodies, or polygons near each other without a bond between them (a
+        # scene with partial bonds); switched on for good at the first break.
+        self.detect_polygons = self.always_detect or self.n_components > 1 or self._unbonded_neighbours()
         self.ne = 0
 
     # -- storage --------------------------------------------------------
@@ -191,6 +194,16 @@ class Simulation:
         self.labels = labels
         # walls are isolated nodes: count polygon components only
         return len(np.unique(labels[self.polys]))
+
+    def _unbonded_neighbours(self) -> bool:
+        """True when two polygons without a bond are within the alert distance at start."""
+        ct.world_vertices(self.pos, self.ang, self.vstart, self.lverts, self.wv)
+        ne = ct.polygon_elements(
+            self.polys, self.radius, self.vstart, self.wv, self.pos, self.s.alert, self.adj_start, self.adj_body,
+            self.adj_bond, self.bond_intact, 0, self.cap, self.ea, self.eb, self.npts, self.J, self.gap, self.pts,
+            self.key, self.bond_of,
+        )
+        return ne != 0
 
     # -- one step -------------------------------------------------------
     def _build(self, pos_m, ang_m):

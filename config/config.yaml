@@ -96,3 +96,107 @@ fig9:
     d: [0.004, 0.005, 0.006, 0.008, 0.010, 0.012, 0.014, 0.016]
     lam: [0.8]
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
+
+# ---------------------------------------------------------------------------------------------
+# Accuracy instruments (workflow/rules/accuracy.smk):
+#   snakemake -c2 workprecision  -> results/tables/work_precision.csv, results/figures/work_precision.{png,pdf},
+#                                   results/accuracy/work_precision_report.md
+#   snakemake -c2 stability      -> results/tables/stability.csv, results/figures/stability.{png,pdf},
+#                                   results/accuracy/stability_report.md
+# disk_set / case_set select the size: reduced|default (minutes to an hour on 2 cores), full (the
+# issue's set: n_v = 200 and 1000, several seeds; hours), smoke (tiny disks, for tests).
+accuracy:
+  workprecision:
+    disk_set: reduced
+    disk_sets:
+      smoke:
+        - {n_v: 30, lam: 0.8, seed: 1}
+        - {n_v: 30, lam: 0.0, seed: 1}
+      reduced:
+        - {n_v: 200, lam: 0.8, seed: 1}
+        - {n_v: 100, lam: 0.8, seed: 1}
+        - {n_v: 100, lam: 0.8, seed: 2}
+        - {n_v: 100, lam: 0.0, seed: 1}
+        - {n_v: 100, lam: 0.0, seed: 2}
+      full:
+        - {n_v: 200, lam: 0.8, seed: 1}
+        - {n_v: 200, lam: 0.8, seed: 2}
+        - {n_v: 200, lam: 0.8, seed: 3}
+        - {n_v: 200, lam: 0.0, seed: 1}
+        - {n_v: 200, lam: 0.0, seed: 2}
+        - {n_v: 200, lam: 0.0, seed: 3}
+        - {n_v: 1000, lam: 0.8, seed: 1}
+        - {n_v: 1000, lam: 0.8, seed: 2}
+        - {n_v: 1000, lam: 0.0, seed: 1}
+        - {n_v: 1000, lam: 0.0, seed: 2}
+    # wall time = median over `repeats` runs of each setting (runs are deterministic)
+    repeats: 1
+    # CrushParams common to every setting (mu_s = 0.3 as in the issue)
+    base: {sigma_c: 1.0e+7, mu_s: 0.3, platen_friction: 0.3}
+    # tightest setting = the reference of every error; `refinement` is the
+    # next-tightest, shown to move sigma_p much less than the errors plotted
+    reference: {tol: 1.0e-8, load_step: 5.0e-4}
+    refinement: {tol: 1.0e-7, load_step: 1.0e-3}
+    # the production defaults (CrushParams defaults unless overridden here)
+    default: {}
+    # the paper's own solver regime (LMGC90-like: imposed platen velocity,
+    # Quad norm, tol 1.666e-4, a few thousand sweeps), at several platen speeds,
+    # and the same velocity loading converged (tol 1e-6, 1e5 sweeps)
+    paper:
+      lmgc90_v2e-5: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-5, max_steps: 20000}
+      lmgc90_v2e-6: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-6, max_steps: 20000}
+      lmgc90_v2e-7: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-7, max_steps: 20000}
+      lmgc90_v2e-8: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-8, max_steps: 20000}
+      velocity_converged_v2e-7: {loading: velocity, norm: quad, tol: 1.0e-6, max_sweeps: 100000, strain_step: 2.0e-7, max_steps: 20000}
+    # one knob at a time (on top of base + CrushParams defaults)
+    knobs:
+      tol: [1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7]
+      load_step: [1.0e-2, 5.0e-3, 2.0e-3, 1.0e-3]
+      max_sweeps: [100, 1000, 10000]
+      spring_period: [20.0, 80.0]  # loading-frame compliance (stiffness ~ 1/period^2)
+    # knobs jointly (coarse ... fine)
+    joint:
+      - {tol: 1.0e-3, load_step: 1.0e-2}
+      - {tol: 1.0e-4, load_step: 5.0e-3}
+      - {tol: 1.0e-5, load_step: 2.0e-3}
+    # a setting qualifies as a default when its worst |sigma_p error| over the
+    # disks is below scatter_fraction x the sample-to-sample scatter (CV) of sigma_p
+    scatter_fraction: 0.2
+  stability:
+    case_set: default
+    # seconds; a case still running then is killed and reported as status "timeout"
+    timeout: 900
+    base: {sigma_c: 1.0e+7, mu_s: 0.3, platen_friction: 0.3}
+    # energy balance tolerance (relative to the max work input), overlap limit (/ d0),
+    # tolerance of sigma_p <= sigma_LP (1 + tol)
+    energy_tol: 1.0e-2
+    overlap_tol: 0.05
+    lp_tol: 0.01
+    cases:
+      - {name: lam0_short_sides, disk: {n_v: 60, lam: 0.0, seed: 3}}
+      - {name: lam0_short_sides_mu0, disk: {n_v: 60, lam: 0.0, seed: 3}, params: {mu_s: 0.0}}
+      - {name: lam_near_jamming, disk: {n_v: 60, lam: 0.8, seed: 1}}
+      - {name: lam_past_jamming, disk: {n_v: 60, lam: 0.95, seed: 1}}
+      - {name: mu0, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {mu_s: 0.0}}
+      - {name: mu1, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {mu_s: 1.0}}
+      # sigma_c over six decades at a fixed loading rate: fixed dt (that of the
+      # default at sigma_c = 1e7) and fixed load_step, so sigma/sigma_c rises at
+      # the same rate per second; t*/dt changes over three decades
+      # (max_strain raised: with a fixed dt the spring is fixed, its stretch at the peak grows with sigma_c)
+      - {name: sigma_c, disk: {n_v: 30, lam: 0.8, seed: 1}, params: {dt_ref_sigma_c: 1.0e+7, max_strain: 1.0e+6},
+         sweep: {sigma_c: [1.0e+4, 1.0e+5, 1.0e+6, 1.0e+7, 1.0e+8, 1.0e+9, 1.0e+10]}}
+      - {name: n_v, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [10, 30, 100, 400]}}
+      - {name: load_step_x10, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {load_step: 2.0e-2}}
+      - {name: heavy_platen, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {platen_mass_ratio: 100.0}}
+      - {name: light_platen, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {platen_mass_ratio: 0.01}}
+      - {name: dense_cells, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {density: 2.5e+6, platen_mass_ratio: 0.001}}
+      - {name: pre_broken_bond, disk: {n_v: 40, lam: 0.8, seed: 2}, pre_broken: 1}
+      - {name: zero_platen_friction, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {platen_friction: 0.0}}
+      - {name: zero_platen_friction_mu0, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {platen_friction: 0.0, mu_s: 0.0}}
+      - {name: starved_solver, disk: {n_v: 40, lam: 0.8, seed: 2}, params: {max_sweeps: 5}}
+      - {name: paper_regime, disk: {n_v: 40, lam: 0.8, seed: 2},
+         params: {loading: velocity, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}}
+    # appended with case_set: full (n_v up to 4000: the biggest ones capped in steps)
+    full_extra:
+      - {name: n_v_large, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [1000]}}
+      - {name: n_v_huge, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [4000]}, params: {max_steps: 300}}

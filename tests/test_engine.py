@@ -44,3 +44,17 @@ def test_detection_skipped_while_one_intact_body_and_on_after_a_break():
     for _ in range(3):
         sim.step()
     assert not sim.bond_intact[0] and sim.detect_polygons
+
+
+def test_unbonded_neighbours_in_one_bonded_body_are_detected():
+    """Two blocks side by side, both bonded to a block on top but not to each other: one bonded
+    body, yet the pair's contact must be detected from the first step."""
+    top = np.array([[0, 1], [2, 1], [2, 2], [0, 2]], float)
+    sc = Scene(polygons=[SQ, SQ + [1, 0], top], material=Material(100.0, 0.5), bonds=[[0, 2], [1, 2]],
+               solver=SolverSettings(dt=1e-3, tol=1e-10))
+    sim = sc.compile()
+    assert sim.n_components == 1 and sim.detect_polygons
+    sim.step()
+    ne = sim.ne
+    pairs = {(int(a), int(b)) for a, b, bo in zip(sim.ea[:ne], sim.eb[:ne], sim.bond_of[:ne]) if bo < 0}
+    assert (0, 1) in pairs or (1, 0) in pairs

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: bcm workflow configuration (see config/config.yaml for the meaning of every key)
 type: object
 additionalProperties: false
-required: [d, pole, crush, stats, fig1, fig4, fig5, fig6, fig7, fig8, fig9]
+required: [d, pole, crush, stats, fig1, fig4, fig5, fig6, fig7, fig8, fig9, accuracy]
 $defs:
   pos: {type: number, exclusiveMinimum: 0}
   lam: {type: number, minimum: 0, exclusiveMaximum: 0.83}
@@ -14,6 +14,25 @@ $defs:
     minItems: 1
     uniqueItems: true
     items: {$ref: "#/$defs/lam"}
+  acc_disk:
+    type: object
+    additionalProperties: false
+    properties:
+      n_v: {$ref: "#/$defs/nv"}
+      lam: {type: number, minimum: 0, exclusiveMaximum: 1}
+      seed: {$ref: "#/$defs/seed"}
+  acc_disks: {type: array, minItems: 1, items: {$ref: "#/$defs/acc_disk"}}
+  acc_case:
+    type: object
+    additionalProperties: false
+    required: [name, disk]
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+      disk: {$ref: "#/$defs/acc_disk"}
+      params: {type: object}
+      pre_broken: {type: integer, minimum: 0}
+      sweep: {type: object, additionalProperties: {type: array, minItems: 1}}
+      disk_sweep: {type: object, additionalProperties: {type: array, minItems: 1}}
   crush:
     description: fields of bcm.brazilian.CrushParams (snapshots is set by the workflow)
     type: object
@@ -45,6 +64,46 @@ $defs:
       max_stress_ratio: {$ref: "#/$defs/pos"}
       max_steps: {type: integer, minimum: 1}
 properties:
+  accuracy:
+    type: object
+    additionalProperties: false
+    required: [workprecision, stability]
+    properties:
+      workprecision:
+        type: object
+        additionalProperties: false
+        required: [disk_set, disk_sets, repeats, base, reference, refinement, default, paper, knobs, joint, scatter_fraction]
+        properties:
+          disk_set: {enum: [smoke, reduced, full]}
+          disk_sets:
+            type: object
+            additionalProperties: false
+            properties:
+              smoke: {$ref: "#/$defs/acc_disks"}
+              reduced: {$ref: "#/$defs/acc_disks"}
+              full: {$ref: "#/$defs/acc_disks"}
+          repeats: {type: integer, minimum: 1}
+          base: {type: object}
+          reference: {type: object}
+          refinement: {type: object}
+          default: {type: object}
+          paper: {type: object, additionalProperties: {type: object}}
+          knobs: {type: object, additionalProperties: {type: array, minItems: 1}}
+          joint: {type: array, items: {type: object}}
+          scatter_fraction: {type: number, exclusiveMinimum: 0}
+      stability:
+        type: object
+        additionalProperties: false
+        required: [case_set, timeout, base, energy_tol, overlap_tol, lp_tol, cases]
+        properties:
+          case_set: {enum: [default, full]}
+          timeout: {type: number, exclusiveMinimum: 0}
+          base: {type: object}
+          energy_tol: {type: number, exclusiveMinimum: 0}
+          overlap_tol: {type: number, exclusiveMinimum: 0}
+          lp_tol: {type: number, minimum: 0}
+          cases: {type: array, items: {$ref: "#/$defs/acc_case"}}
+          full_extra: {type: array, items: {$ref: "#/$defs/acc_case"}}
   d: {$ref: "#/$defs/pos"}
   pole: {enum: [flat, vertex]}
   boundary_sides: {oneOf: [{type: "null"}, {type: integer, minimum: 3}]}
