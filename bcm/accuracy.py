@@ -290,7 +290,7 @@ class Setting:
 
 
 def workprecision_settings(cfg: dict) -> list[Setting]:
-    """The settings of a work–precision set from its config (see accuracy_config.yaml)."""
+    """The settings of a work–precision set from its config (the ``accuracy.workprecision`` block of config/config.yaml)."""
     out = [Setting("reference", "ref", dict(cfg["reference"])),
            Setting("refinement", "ref/2", dict(cfg["refinement"])),
            Setting("default", "default", dict(cfg.get("default", {})))]

@@ -17,7 +17,9 @@ Loading (``loading``):
   steps). The driver speed is set so that, while the disk is rigid, the
   platen force grows by ``load_step`` × σc d per step. The peak is then the
   spring force at which the cells first form a mechanism, independent of the
-  solver's sweep cap once converged, and insensitive to the stiffness.
+  solver's sweep cap once converged. Measured: at μs = 0 it moves < 1 % over
+  a decade of stiffness (period 20–63); at μs = 0.3 period 40 → 80 moves it
+  +0.09 % but period 20 lowers it by 9 % — keep the default or softer.
 * ``"velocity"``: the paper's plain mode — the top platen moves down by
   ``strain_step`` × d per step. With rigid cells the force is whatever the
   solver's finite iterations produce, so σp depends on tolerance, sweep cap

@@ -131,7 +131,7 @@ def test_workprecision_settings_from_config():
     import yaml
     from pathlib import Path
 
-    cfg = yaml.safe_load((Path(__file__).parents[1] / "workflow/scripts/accuracy_config.yaml").read_text())["accuracy"]
+    cfg = yaml.safe_load((Path(__file__).parents[1] / "config/config.yaml").read_text())["accuracy"]
     wp = cfg["workprecision"]
     st = workprecision_settings(wp)
     knobs = {s.knob for s in st}

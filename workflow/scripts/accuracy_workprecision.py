@@ -6,7 +6,7 @@
   ``results/figures/work_precision.{png,pdf}``, ``results/accuracy/work_precision_report.md``.
 
 Parameters come only through ``params`` (``cfg`` = config["accuracy"]["workprecision"],
-``disk`` = the disk spec); see workflow/scripts/accuracy_config.yaml.
+``disk`` = the disk spec); see the accuracy block of config/config.yaml.
 """
 
 import math
