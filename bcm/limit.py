@@ -57,10 +57,15 @@ def platen_points(tess, tol_rel: float = 1e-9):
 
 
 def limit_load(tess, sigma_c: float, mu_s: float, platen_friction: float, intact=None) -> LimitResult:
-    """Limit platen force of ``tess`` (all bonds intact unless ``intact`` masks some out)."""
+    """Limit platen force of ``tess``.
+
+    ``intact`` (bool per side, default all True): a side whose bond is broken
+    stays in the LP as what it is in the engine — a cohesionless unilateral
+    Coulomb interface (f_c = 0, friction μs) — not removed.
+    """
     sides = tess.sides
     nb = len(sides.cell_i)
-    keep = np.ones(nb, dtype=bool) if intact is None else np.asarray(intact, dtype=bool)
+    bonded = np.ones(nb, dtype=bool) if intact is None else np.asarray(intact, dtype=bool)
     cen = tess.centroids()
     d = float(tess.params["d"])
     rows, cols, vals = [], [], []
@@ -78,7 +83,7 @@ def limit_load(tess, sigma_c: float, mu_s: float, platen_friction: float, intact
     lb, ub = [], []
     a_ub_rows, a_ub_cols, a_ub_vals, b_ub = [], [], [], []
     nineq = 0
-    for s in np.flatnonzero(keep):
+    for s in range(nb):
         a, b = int(sides.cell_i[s]), int(sides.cell_j[s])
         p0, p1 = sides.p0[s], sides.p1[s]
         tv = p1 - p0
@@ -86,7 +91,7 @@ def limit_load(tess, sigma_c: float, mu_s: float, platen_friction: float, intact
         n = np.array([tv[1], -tv[0]]) / L  # a's outward normal, from a to b
         t = np.array([-n[1], n[0]])
         m = 0.5 * (p0 + p1)
-        fc = 0.5 * sigma_c * L
+        fc = 0.5 * sigma_c * L if bonded[s] else 0.0
         v1, v2, vt = nvar, nvar + 1, nvar + 2
         nvar += 3
         for var, p, dvec in ((v1, p0, n), (v2, p1, n), (vt, m, t)):
