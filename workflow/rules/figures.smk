@@ -30,6 +30,13 @@ rule summary:
         fig6="results/aggregate/fig6.parquet",
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/summary.py",
+        # the work-precision table when it has been made (`snakemake -c2 workprecision`):
+        # the summary then states where the paper's solver regime puts sigma_p
+        wp=lambda wc: (
+            ["results/tables/work_precision.csv"]
+            if os.path.exists("results/tables/work_precision.csv")
+            else []
+        ),
     output:
         "results/summary.md",
     log:

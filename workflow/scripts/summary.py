@@ -81,6 +81,28 @@ lines = [
 for name, ours, lo, hi, paper, verdict, note in rows:
     iv = f"[{lo:.3g}, {hi:.3g}]" if np.isfinite(lo) and np.isfinite(hi) else "n/a"
     lines.append(f"| {name} | {ours:.3g} | {iv} | {paper:g} | {verdict} | {note} |")
-lines += ["", "Per-figure numbers: results/tables/figN.csv.", ""]
+regime = (
+    f"Our figures use {'a spring-driven platen (determinate peak)' if cfg.p_loading == 'spring' else 'an imposed platen velocity'}, "
+    f"NLGS converged to tol {cfg.p_tol:g} ({cfg.p_norm} norm), load step {cfg.p_load_step:g} sigma_c per step."
+)
+lines += ["", "## Solver regime: ours and the paper's", "", regime, ""]
+if snakemake.input.wp:
+    wp = pd.read_csv(snakemake.input.wp[0])
+    ref = wp[wp.knob == "reference"].set_index("disk").sigma_p_over_sigma_c
+    dft = wp[wp.knob == "default"]
+    lines.append(
+        f"Work-precision set ({wp.disk.nunique()} disks, mu_s = 0.3): the defaults are within "
+        f"{100 * np.nanmax(np.abs(dft.rel_err_sigma_p)):.2g} % of the converged sigma_p (median converged sigma_p/sigma_c "
+        f"{ref.median():.3g}). The paper's solver regime (imposed platen velocity, Quad norm, tol 1.666e-4, a few "
+        "thousand sweeps) on the same disks:"
+    )
+    lines += ["", "| setting | median sigma_p/sigma_c | median converged | paper's Fig. 6 range 0.4-1.2 contains it? |", "|---|---|---|---|"]
+    for name, g in wp[wp.knob == "paper"].groupby("value", sort=False):
+        med = float(g.sigma_p_over_sigma_c.median())
+        lines.append(f"| {name} | {med:.3g} | {ref.reindex(g.disk).median():.3g} | {'yes' if 0.4 <= med <= 1.2 else 'no'} |")
+    lines.append("")
+else:
+    lines += ["The paper's solver regime is measured by `snakemake -c2 workprecision`; rerun the summary after it.", ""]
+lines += ["Per-figure numbers: results/tables/figN.csv.", ""]
 with open(snakemake.output[0], "w") as f:
     f.write("\n".join(lines))
