@@ -180,6 +180,14 @@ class _NoAbbrevParser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
 
+def _add_tessellation_input(parser):
+    """``--tessellation FILE`` or the tessellation flags (no defaults: mixing them is an error)."""
+    parser.add_argument("--tessellation", type=Path, default=None, metavar="FILE",
+                        help="tessellation.parquet written by 'bcm tessellate' or 'bcm crush' "
+                             "(instead of the tessellation flags)")
+    _add_tessellation_flags(parser, defaults=False)
+
+
 def _add_tessellation_flags(parser, *, defaults: bool):
     """Tessellation flags; with ``defaults=False`` they default to None (to detect use)."""
     g = parser.add_argument_group("tessellation (SI units)")
@@ -231,10 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Crush a bonded-cell disk between two rigid platens. Give a "
                                    "tessellation by its flags or by --tessellation FILE. SI units "
                                    "(m, Pa, kg/m^3, s).")
-    p.add_argument("--tessellation", type=Path, default=None, metavar="FILE",
-                   help="tessellation.parquet written by 'bcm tessellate' (instead of the "
-                        "tessellation flags)")
-    _add_tessellation_flags(p, defaults=False)
+    _add_tessellation_input(p)
     _add_crush_param_flags(p)
     _add_out(p, "series.parquet, summary.json, bonds.parquet, tessellation.parquet, "
                 "network.parquet with --snapshots, stress_strain.png with --plot")

@@ -21,7 +21,7 @@ from pathlib import Path
 
 
 def add_limit_parser(subparsers):
-    from .cli import _add_tessellation_flags, number
+    from .cli import _add_tessellation_input, number
 
     p = subparsers.add_parser(
         "limit", help="limit-analysis upper bound of the platen force (LP, HiGHS)",
@@ -30,10 +30,7 @@ def add_limit_parser(subparsers):
                     "(cell equilibrium, side yield conditions of the crush engine, Coulomb "
                     "platen contacts). Every quasi-static crush of the same disk has "
                     "sigma_p <= sigma_LP. Prints the bound or 'unbounded'. SI units.")
-    p.add_argument("--tessellation", type=Path, default=None, metavar="FILE",
-                   help="tessellation.parquet written by 'bcm tessellate' or 'bcm crush' "
-                        "(instead of the tessellation flags)")
-    _add_tessellation_flags(p, defaults=False)
+    _add_tessellation_input(p)
     g = p.add_argument_group("material (SI units)")
     g.add_argument("--sigma-c", dest="sigma_c", type=number, default=1e7, metavar="X",
                    help="tensile strength sigma_c of a bonded side, Pa (default: 1e+07)")
