@@ -15,7 +15,7 @@ fig, axes = plt.subplots(1, len(df), figsize=(4 * len(df), 4), squeeze=False)
 rows = []
 for ax, (_, r) in zip(axes[0], df.iterrows()):
     cell, x, y = np.asarray(r.cell), np.asarray(r.x), np.asarray(r.y)
-    polys = [np.column_stack([x[cell == c], y[cell == c]]) * 1e3 for c in np.unique(cell)]
+    polys = figlib.cell_polygons(cell, x, y)
     areas = np.array([0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], 1)) - np.dot(p[:, 1], np.roll(p[:, 0], 1))) for p in polys])
     ax.add_collection(PolyCollection(polys, facecolors=plt.cm.viridis(areas / areas.max()), edgecolors="k", linewidths=0.5, alpha=0.8))
     ax.autoscale_view()

@@ -19,7 +19,7 @@ fig, axes = plt.subplots(1, len(df), figsize=(4.5 * len(df), 4.5), squeeze=False
 rows = []
 for ax, (_, r) in zip(axes[0], df.iterrows()):
     cell, x, y = (np.asarray(r[c]) for c in ("cells_cell", "cells_x", "cells_y"))
-    polys = [np.column_stack([x[cell == c], y[cell == c]]) * 1e3 for c in np.unique(cell)]
+    polys = figlib.cell_polygons(cell, x, y)
     ax.add_collection(PolyCollection(polys, facecolors="0.93", edgecolors="0.6", linewidths=0.4))
     net = pd.DataFrame({c[4:]: r[c] for c in df.columns if c.startswith("net_")})
     snap = "pre_rupture" if (net.get("snapshot", pd.Series(dtype=str)) == "pre_rupture").any() else "peak"

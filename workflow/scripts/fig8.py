@@ -28,7 +28,7 @@ fn = net.fn.to_numpy()
 fmax = fn.max() if len(fn) and fn.max() > 0 else 1.0
 fig, ax = plt.subplots(figsize=(5.5, 5.5))
 cell, x, y = (np.asarray(r[c]) for c in ("cells_cell", "cells_x", "cells_y"))
-polys = [np.column_stack([x[cell == c], y[cell == c]]) * 1e3 for c in np.unique(cell)]
+polys = figlib.cell_polygons(cell, x, y)
 ax.add_collection(PolyCollection(polys, facecolors="none", edgecolors="0.8", linewidths=0.3))
 comp = fn > 0
 ax.add_collection(LineCollection(seg[comp], colors="k", linewidths=4.0 * fn[comp] / fmax))

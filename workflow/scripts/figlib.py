@@ -32,6 +32,12 @@ PAPER = {  # the paper's headline values (Nguyen et al. 2015)
 }
 
 
+def cell_polygons(cell, x, y, scale=1e3):
+    """Cell outlines from the long (cell, x, y) vertex table, scaled (default m -> mm)."""
+    cell, x, y = np.asarray(cell), np.asarray(x), np.asarray(y)
+    return [np.column_stack([x[cell == c], y[cell == c]]) * scale for c in np.unique(cell)]
+
+
 def style():
     sns.set_theme(context="paper", style="ticks", font_scale=1.15)
     plt.rcParams.update({"figure.dpi": 150, "savefig.dpi": 300, "axes.grid": True, "grid.alpha": 0.3,
