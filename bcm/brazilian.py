@@ -316,11 +316,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     if params.snapshots:
         parts = [x for x in (snap_peak, snap_pre) if x is not None]
         network = pd.concat(parts, ignore_index=True) if parts else None
-    bonds = pd.DataFrame(
-        dict(bond=np.arange(sim.n_bonds), cell_i=sim.bond_a, cell_j=sim.bond_b, length=sim.bond_length,
-             intact=sim.bond_intact, break_step=sim.bond_break_step,
-             break_mode=np.array(["", "tension", "shear"])[sim.bond_break_mode])
-    )
+    bonds = sim.bond_table().rename(columns={"body_a": "cell_i", "body_b": "cell_j"})
     return CrushResult(series, summary, network, bonds)
 
 

@@ -22,7 +22,6 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import contacts as ct
 from .geometry import is_convex_ccw, mass_properties
 from .simulation import Simulation, body_radius
 
@@ -424,32 +423,12 @@ class Scene:
     @staticmethod
     def _check_overlaps(sim: Simulation, size: float):
         tol = 1e-9 * size
-        ct.world_vertices(sim.pos, sim.ang, sim.vstart, sim.lverts, sim.wv)
-        cap = 4 * len(sim.polys) + 64
-        while True:
-            buf = _scratch(cap)
-            ne = ct.polygon_elements(
-                sim.polys, sim.radius, sim.vstart, sim.wv, sim.pos, tol, sim.adj_start, sim.adj_body, sim.adj_bond,
-                np.ones(sim.n_bonds, dtype=np.bool_), 0, cap, *buf,
-            )
-            if ne >= 0:
-                ne = ct.wall_elements(sim.walls, sim.wall_normal, sim.polys, sim.radius, sim.vstart, sim.wv, sim.pos, tol, ne, cap, *buf)
-            if ne >= 0:
-                break
-            cap *= 2
-        gap = buf[4]
+        ne, _ = sim.contact_elements(sim.pos, sim.ang, tol, bonds=False)
         for e in range(ne):
-            if gap[e, 0] < -tol:
-                a, b = int(buf[0][e]), int(buf[1][e])
+            if sim.gap[e, 0] < -tol:
+                a, b = int(sim.ea[e]), int(sim.eb[e])
                 what = f"wall {a - len(sim.polys)}" if sim.is_wall[a] else f"polygon {a}"
-                raise InputError(f"bodies overlap at start: {what} and polygon {b} interpenetrate by {-gap[e, 0]:.3g} m")
-
-
-def _scratch(cap):
-    return (
-        np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.ones(cap, np.int64), np.zeros((cap, 3, 4)),
-        np.zeros((cap, 2)), np.zeros((cap, 2, 2)), np.zeros(cap, np.int64), np.full(cap, -1, np.int64),
-    )
+                raise InputError(f"bodies overlap at start: {what} and polygon {b} interpenetrate by {-sim.gap[e, 0]:.3g} m")
 
 
 class _Resolved:

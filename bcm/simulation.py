@@ -31,6 +31,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from numba import njit
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -195,36 +196,40 @@ class Simulation:
         # walls are isolated nodes: count polygon components only
         return len(np.unique(labels[self.polys]))
 
+    def contact_elements(self, pos, ang, alert, *, bonds=True, polygons=True):
+        """Fill the element arrays at configuration (pos, ang): intact bonds (if
+        ``bonds``), polygon–wall contacts and (if ``polygons``) polygon–polygon
+        contacts with gap < ``alert``, growing the storage as needed.
+        Returns (element count, bond element count)."""
+        ct.world_vertices(pos, ang, self.vstart, self.lverts, self.wv)
+        while True:
+            args = (self.ea, self.eb, self.npts, self.J, self.gap, self.pts, self.key, self.bond_of)
+            ne = 0
+            if bonds:
+                ne = ct.bond_elements(
+                    self.n_bonds, self.bond_a, self.bond_b, self.bond_la, self.bond_lb, self.bond_ln, self.bond_intact,
+                    pos, ang, 0, *args,
+                )
+            nbe = ne
+            ne = ct.wall_elements(self.walls, self.wall_normal, self.polys, self.radius, self.vstart, self.wv, pos, alert, ne, self.cap, *args)
+            if ne >= 0 and polygons:
+                ne = ct.polygon_elements(
+                    self.polys, self.radius, self.vstart, self.wv, pos, alert, self.adj_start, self.adj_body,
+                    self.adj_bond, self.bond_intact, ne, self.cap, *args,
+                )
+            if ne >= 0:
+                return ne, nbe
+            self._alloc(2 * self.cap)
+
     def _unbonded_neighbours(self) -> bool:
         """True when two polygons without a bond are within the alert distance at start."""
-        ct.world_vertices(self.pos, self.ang, self.vstart, self.lverts, self.wv)
-        ne = ct.polygon_elements(
-            self.polys, self.radius, self.vstart, self.wv, self.pos, self.s.alert, self.adj_start, self.adj_body,
-            self.adj_bond, self.bond_intact, 0, self.cap, self.ea, self.eb, self.npts, self.J, self.gap, self.pts,
-            self.key, self.bond_of,
-        )
-        return ne != 0
+        ne, _ = self.contact_elements(self.pos, self.ang, self.s.alert, bonds=False)
+        return bool(np.any(~self.is_wall[self.ea[:ne]]))
 
     # -- one step -------------------------------------------------------
     def _build(self, pos_m, ang_m):
         s = self.s
-        ct.world_vertices(pos_m, ang_m, self.vstart, self.lverts, self.wv)
-        while True:
-            args = (self.ea, self.eb, self.npts, self.J, self.gap, self.pts, self.key, self.bond_of)
-            ne = ct.bond_elements(
-                self.n_bonds, self.bond_a, self.bond_b, self.bond_la, self.bond_lb, self.bond_ln, self.bond_intact,
-                pos_m, ang_m, 0, *args,
-            )
-            nbe = ne
-            ne = ct.wall_elements(self.walls, self.wall_normal, self.polys, self.radius, self.vstart, self.wv, pos_m, s.alert, ne, self.cap, *args)
-            if ne >= 0 and self.detect_polygons:
-                ne = ct.polygon_elements(
-                    self.polys, self.radius, self.vstart, self.wv, pos_m, s.alert, self.adj_start, self.adj_body,
-                    self.adj_bond, self.bond_intact, ne, self.cap, *args,
-                )
-            if ne >= 0:
-                break
-            self._alloc(2 * self.cap)
+        ne, nbe = self.contact_elements(pos_m, ang_m, s.alert, polygons=self.detect_polygons)
         self.ne = ne
         self.n_bond_elements = nbe
         # material per element
@@ -328,6 +333,14 @@ class Simulation:
         X[:, 2] = 0.5 * (self.pts[:ne, 0] + self.pts[:ne, 1])
         return P, X
 
+    def bond_table(self):
+        """One row per bond: bodies, length, intact, break step and mode ("", "tension", "shear")."""
+        return pd.DataFrame(
+            dict(bond=np.arange(self.n_bonds), body_a=self.bond_a, body_b=self.bond_b, length=self.bond_length,
+                 intact=self.bond_intact, break_step=self.bond_break_step,
+                 break_mode=np.array(["", "tension", "shear"])[self.bond_break_mode])
+        )
+
     def wall_force(self, w: int) -> np.ndarray:
         """Total contact force (N/m) exerted BY wall body ``w`` on the polygons, last step."""
         P, _ = self.element_impulses()
@@ -365,8 +378,6 @@ def run_scene(sim: Simulation, steps: int, progress=None):
     non-converged steps, sweeps, wall time. ``progress(text)`` if given is
     called after every step with a status line.
     """
-    import pandas as pd
-
     rows = []
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -388,11 +399,7 @@ def run_scene(sim: Simulation, steps: int, progress=None):
         dict(body=np.arange(sim.nb), kind=kind, x=sim.pos[:, 0], y=sim.pos[:, 1], angle=sim.ang,
              vx=sim.vel[:, 0], vy=sim.vel[:, 1], omega=sim.vel[:, 2])
     )
-    bonds = pd.DataFrame(
-        dict(bond=np.arange(sim.n_bonds), body_a=sim.bond_a, body_b=sim.bond_b, length=sim.bond_length,
-             intact=sim.bond_intact, break_step=sim.bond_break_step,
-             break_mode=np.array(["", "tension", "shear"])[sim.bond_break_mode])
-    )
+    bonds = sim.bond_table()
     conv = series.converged if len(series) else pd.Series([], dtype=bool)
     summary = dict(
         steps=int(steps), bodies=int(sim.nb), bonds=int(sim.n_bonds), broken_bonds=int(np.sum(~sim.bond_intact)),
