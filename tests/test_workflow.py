@@ -6,6 +6,7 @@ between-workflow cache. The copy holds Snakefile, workflow/, config/, profiles/ 
 crush and tessellate scripts import the bcm/ next to the Snakefile, i.e. exactly the sources
 hashed into the cache keys, so editing the copy's engine is a real engine edit.
 """
+import contextlib
 import json
 import os
 import re
@@ -96,38 +97,34 @@ def test_changing_one_mu_reruns_exactly_those_simulations(wf):
     assert out.count("will be written to global between-workflow cache") == samples
 
 
-def test_editing_a_figure_script_reruns_no_simulation(wf):
-    script = wf / "workflow/scripts/fig6.py"
-    keep = script.read_text()
+@contextlib.contextmanager
+def edited(path):
+    """Append a comment to ``path`` (a content change) for the duration of the block."""
+    keep = path.read_text()
     try:
-        script.write_text(keep + "\n# an edit\n")
+        path.write_text(keep + "\n# an edit\n")
+        yield
+    finally:
+        path.write_text(keep)
+
+
+def test_editing_a_figure_script_reruns_no_simulation(wf):
+    with edited(wf / "workflow/scripts/fig6.py"):
         counts, _ = plan(wf)
         assert counts.get("figure") == 1 and "crush" not in counts and "tessellate" not in counts
-    finally:
-        script.write_text(keep)
     assert "Nothing to be done" in plan(wf)[1]  # content checksum: back to up to date
 
 
 def test_editing_the_engine_reruns_the_simulations_and_reverting_reuses_them(wf):
-    src = wf / "bcm/solver.py"
-    keep = src.read_text()
-    try:
-        src.write_text(keep + "\n# an edit\n")
+    with edited(wf / "bcm/solver.py"):
         counts, out = plan(wf)
         assert counts.get("crush") == 39  # every simulation ...
         assert "tessellate" not in counts  # ... but not the tessellations (solver.py is not theirs)
         assert FROM_CACHE not in out  # new cache keys
-    finally:
-        src.write_text(keep)
     assert "Nothing to be done" in plan(wf)[1]
     # a module no simulation imports is not in the key
-    cli = wf / "bcm/cli.py"
-    keep = cli.read_text()
-    try:
-        cli.write_text(keep + "\n# an edit\n")
+    with edited(wf / "bcm/cli.py"):
         assert "Nothing to be done" in plan(wf)[1]
-    finally:
-        cli.write_text(keep)
 
 
 def test_two_seeds_give_two_different_results(wf):
