@@ -38,6 +38,7 @@ include: "workflow/rules/tessellation.smk"
 include: "workflow/rules/simulation.smk"
 include: "workflow/rules/aggregation.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/benchmarks.smk"
 
 
 if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "accuracy.smk")):

@@ -43,7 +43,8 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import asdict, dataclass, fields
+import copy
+from dataclasses import asdict, dataclass, field, fields, replace
 
 import numpy as np
 import pandas as pd
@@ -73,11 +74,22 @@ class CrushParams:
     norm: str = "quad"
     relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
     order: str = "interleaved"  # NLGS contact order: "interleaved" | "sorted"
+    # "nncg" (default): conjugate-gradient acceleration of the NLGS sweeps, 1.6-2.4x
+    # fewer sweeps at the same tolerance (README, Speed); "none": plain NLGS, the paper's.
+    accel: str = "nncg"
     max_sweeps: int = 400000  # the break-up steps need up to ~1.5e5 sweeps at n_v = 200
     check_every: int = 10
     strict: bool = False
     alert_factor: float = 0.05  # alert distance / d0
     stop_fraction: float = 0.5  # stop once σ_F < stop_fraction · peak and the bond graph split
+    # Past the peak: once σ_F has fallen post_peak_drop below the peak after a
+    # break, cap NLGS at post_peak_sweeps per step (None: never). The peak is
+    # settled by then; the capped steps only carry the run to the failure test.
+    # Should σ_F climb back to (1 - post_peak_drop) · peak, the run rewinds to
+    # where the cap began and goes on uncapped, so a later peak is never
+    # computed on a capped history.
+    post_peak_sweeps: int | None = None
+    post_peak_drop: float = 0.03
     full_curve: bool = False  # run to max_strain instead of stopping after failure
     max_strain: float = 0.05  # end of a full curve (and of any velocity-mode run)
     max_stress_ratio: float = 30.0  # spring mode: give up when the spring force exceeds this × σc d
@@ -101,10 +113,13 @@ class CrushParams:
         _finite_number("stop_fraction", self.stop_fraction, lo=0.0, hi=1.0, lo_open=True)
         _finite_number("max_strain", self.max_strain, lo=0.0, lo_open=True)
         _finite_number("max_stress_ratio", self.max_stress_ratio, lo=0.0, lo_open=True)
+        _require(self.post_peak_sweeps is None or (isinstance(self.post_peak_sweeps, (int, np.integer)) and self.post_peak_sweeps >= 1),
+                 f"post_peak_sweeps must be null or an integer >= 1, got {self.post_peak_sweeps!r}")
+        _finite_number("post_peak_drop", self.post_peak_drop, lo=0.0, hi=1.0, lo_open=True)
         _require(isinstance(self.max_steps, (int, np.integer)) and self.max_steps >= 1, f"max_steps must be an integer >= 1, got {self.max_steps!r}")
         SolverSettings(
             dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every, relax=self.relax,
-            order=self.order,
+            order=self.order, accel=self.accel,
         ).validate()
 
     @classmethod
@@ -150,7 +165,7 @@ def build(tess, params: CrushParams):
         solver=SolverSettings(
             dt=dt, tol=params.tol, max_sweeps=params.max_sweeps, check_every=params.check_every, norm=params.norm,
             strict=params.strict, alert=params.alert_factor * d0, break_velocity=vbreak, vscale=1e-3 * vbreak,
-            relax=params.relax, order=params.order,
+            relax=params.relax, order=params.order, accel=params.accel,
         ),
         walls=[bottom, top],
         density=rho,
@@ -242,6 +257,24 @@ class _Progress:
         sys.stderr.flush()
 
 
+@dataclass
+class _RunState:
+    """What the crush loop accumulates (copied with the simulation at a checkpoint)."""
+
+    y_top0: float
+    ncomp_prev: int
+    rows: list = field(default_factory=list)
+    peak: float = -np.inf
+    peak_step: int = -1
+    work: float = 0.0
+    snap_peak: pd.DataFrame | None = None
+    snap_prev: pd.DataFrame | None = None
+    snap_pre: pd.DataFrame | None = None
+
+    def copy(self):
+        return replace(self, rows=list(self.rows))
+
+
 def crush(tess, params: CrushParams | None = None, *, progress: bool = False) -> CrushResult:
     """Run a Brazilian test on ``tess``. Returns series, summary, network and bond table."""
     params = params or CrushParams()
@@ -250,18 +283,14 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     d, S, dt = k["d"], k["S"], k["dt"]
     sc = params.sigma_c
     top, bottom = sim.walls[1], sim.walls[0]
-    rows = []
-    peak, peak_step = -np.inf, -1
-    snap_peak = None
-    snap_prev = None
-    snap_pre = None
+    st = _RunState(y_top0=float(sim.pos[top, 1]), ncomp_prev=sim.n_components)
     status = "max_steps"
     t_start = time.perf_counter()
-    work = 0.0
-    y_top0 = float(sim.pos[top, 1])
     bar = _Progress(progress)
-    ncomp_prev = sim.n_components
-    for n in range(params.max_steps):
+    capped_from = None  # (checkpoint of sim and run state) while the post-peak cap is on
+    cap_allowed = params.post_peak_sweeps is not None
+    rewinds = 0
+    while len(st.rows) < params.max_steps:
         y_before = float(sim.pos[top, 1])
         info = sim.step()
         f_top = -sim.wall_force(top)[1]  # compressive force pushed down on the disk
@@ -269,37 +298,44 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
         F = 0.5 * (f_top + f_bot)
         s_cont, s_cells = stresses(sim, S)
         dy = y_before - float(sim.pos[top, 1])
-        work += f_top * dy
+        st.work += f_top * dy
         t = sim.t
+        driver = k["driver_velocity"] * t
         if params.loading == "spring":
-            driver = k["driver_velocity"] * t
-            f_spring = k["stiffness"] * (driver - (y_top0 - float(sim.pos[top, 1])))
+            f_spring = k["stiffness"] * (driver - (st.y_top0 - float(sim.pos[top, 1])))
         else:
-            driver = k["driver_velocity"] * t
             f_spring = np.nan
+        if capped_from is not None and F / d >= (1.0 - params.post_peak_drop) * st.peak:
+            # the stress recovers: redo the capped steps uncapped
+            sim, st = capped_from
+            capped_from = None
+            cap_allowed = False
+            sim.s.max_sweeps = params.max_sweeps
+            rewinds += 1
+            continue
         row = dict(
-            step=info.step, time=t, strain=driver / d, strain_platen=(y_top0 - float(sim.pos[top, 1])) / d,
+            step=info.step, time=t, strain=driver / d, strain_platen=(st.y_top0 - float(sim.pos[top, 1])) / d,
             sigma_F=F / d, sigma_top=f_top / d, sigma_bottom=f_bot / d, sigma_contacts=s_cont, sigma_cells=s_cells,
             sigma_spring=f_spring / d, broken=int(np.sum(~sim.bond_intact)), broken_now=info.n_broken_now,
             components=sim.n_components, sweeps=info.sweeps, residual=info.residual,
-            error_estimate=info.error_estimate, converged=info.converged, contacts=info.n_elements,
-            kinetic_energy=sim.kinetic_energy(), work=work, wall_time=info.wall_time,
+            error_estimate=info.error_estimate, converged=info.converged, capped=capped_from is not None,
+            contacts=info.n_elements, kinetic_energy=sim.kinetic_energy(), work=st.work, wall_time=info.wall_time,
         )
-        rows.append(row)
+        st.rows.append(row)
         if params.snapshots:
-            if sim.n_components > 1 and ncomp_prev == 1 and snap_pre is None and snap_prev is not None:
-                snap_pre = snap_prev
-            snap_prev = (_snapshot(sim, "pre_rupture", info.step))
-        if F / d > peak:
-            peak, peak_step = F / d, info.step
+            if sim.n_components > 1 and st.ncomp_prev == 1 and st.snap_pre is None and st.snap_prev is not None:
+                st.snap_pre = st.snap_prev
+            st.snap_prev = _snapshot(sim, "pre_rupture", info.step)
+        if F / d > st.peak:
+            st.peak, st.peak_step = F / d, info.step
             if params.snapshots:
-                snap_peak = snap_prev.assign(snapshot="peak")
-        ncomp_prev = sim.n_components
+                st.snap_peak = st.snap_prev.assign(snapshot="peak")
+        st.ncomp_prev = sim.n_components
         bar.show(
-            f"step {info.step:6d}  eps={row['strain']:.3e}  sigma/sigma_c={F / d / sc:7.4f}  peak={peak / sc:7.4f}  "
-            f"sweeps={info.sweeps:5d}  broken={row['broken']}"
+            f"step {info.step:6d}  eps={row['strain']:.3e}  sigma/sigma_c={F / d / sc:7.4f}  peak={st.peak / sc:7.4f}  "
+            f"sweeps={info.sweeps:5d}  broken={row['broken']}" + ("  (post-peak cap)" if capped_from is not None else "")
         )
-        if not params.full_curve and sim.n_components > 1 and F / d < params.stop_fraction * peak:
+        if not params.full_curve and sim.n_components > 1 and F / d < params.stop_fraction * st.peak:
             status = "failed"
             break
         if row["strain"] >= params.max_strain:
@@ -308,13 +344,19 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
         if params.loading == "spring" and f_spring / d > params.max_stress_ratio * sc:
             status = "no_failure"
             break
+        if (cap_allowed and capped_from is None and row["broken"] > 0
+                and F / d < (1.0 - params.post_peak_drop) * st.peak):
+            capped_from = (copy.deepcopy(sim), st.copy())
+            sim.s.max_sweeps = min(params.post_peak_sweeps, params.max_sweeps)
     bar.close()
     wall = time.perf_counter() - t_start
-    series = pd.DataFrame(rows)
-    summary = _summary(tess, params, k, sim, series, peak_step, status, wall)
+    series = pd.DataFrame(st.rows)
+    summary = _summary(tess, params, k, sim, series, st.peak_step, status, wall)
+    summary["post_peak_capped_steps"] = int(series.capped.sum()) if len(series) else 0
+    summary["post_peak_rewinds"] = rewinds
     network = None
     if params.snapshots:
-        parts = [x for x in (snap_peak, snap_pre) if x is not None]
+        parts = [x for x in (st.snap_peak, st.snap_pre) if x is not None]
         network = pd.concat(parts, ignore_index=True) if parts else None
     bonds = sim.bond_table().rename(columns={"body_a": "cell_i", "body_b": "cell_j"})
     return CrushResult(series, summary, network, bonds)

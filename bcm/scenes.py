@@ -133,7 +133,9 @@ class SolverSettings:
     extrapolate in [0, 1]: warm start r_prev + extrapolate·(last increment);
     relax in (0, 2): over-relaxation ω of NLGS (1 = plain NLGS, the paper's);
     order: ``interleaved`` (consecutive updates share no body) or ``sorted``
-    (bonds by cell pair, then platen and other contacts).
+    (bonds by cell pair, then platen and other contacts);
+    accel: ``none`` (plain NLGS, the paper's) or ``nncg`` (nonsmooth
+    nonlinear conjugate gradient on top of the sweeps, see :func:`bcm.solver.nlgs`).
     """
 
     dt: float = 1e-4
@@ -149,6 +151,7 @@ class SolverSettings:
     extrapolate: float = 1.0
     relax: float = 1.0
     order: str = "interleaved"
+    accel: str = "none"
 
     def validate(self):
         _finite_number("solver.dt", self.dt, lo=0.0, lo_open=True)
@@ -163,6 +166,7 @@ class SolverSettings:
         _finite_number("solver.extrapolate", self.extrapolate, lo=0.0, hi=1.0)
         _finite_number("solver.relax", self.relax, lo=0.0, hi=1.99, lo_open=True)
         _require(self.order in ("interleaved", "sorted"), f"solver.order must be 'interleaved' or 'sorted', got {self.order!r}")
+        _require(self.accel in ("none", "nncg"), f"solver.accel must be 'none' or 'nncg', got {self.accel!r}")
 
 
 @dataclass

@@ -268,6 +268,7 @@ class Simulation:
         sweeps, Q, err, conv, bad = nlgs(
             ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu, self.r, vel,
             self.inv_m, s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax,
+            1 if s.accel == "nncg" else 0,
         )
         if bad >= 0 or not np.all(np.isfinite(vel)):
             e = max(bad, 0)

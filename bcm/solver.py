@@ -179,7 +179,82 @@ def apply_impulse(J, e, a, b, dr0, dr1, dr2, vel, inv_m):
 
 
 @njit(cache=True)
-def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max_sweeps, check_every, bound, vscale, relax):
+def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax):
+    """One NLGS sweep in place; returns (Σ (W_ii Δr_i)², Σ (W_ii r_i)²)."""
+    dv2 = 0.0
+    wr2 = 0.0
+    for oi in range(ne):
+        e = order[oi]
+        a = ea[e]
+        b = eb[e]
+        if npts[e] == 1:
+            un = _rel_vel(J, e, 0, vel, a, b)
+            ut = _rel_vel(J, e, 2, vel, a, b)
+            r0 = r[e, 0]
+            r2 = r[e, 2]
+            qn = un - W[e, 0, 0] * r0 - W[e, 0, 2] * r2 + gv[e, 0]
+            qt = ut - W[e, 2, 0] * r0 - W[e, 2, 2] * r2
+            n0, n2 = local_point(qn, qt, W[e, 0, 0], W[e, 0, 2], W[e, 2, 2], coh[e], mu[e])
+            if relax != 1.0:
+                n0 = max(r0 + relax * (n0 - r0), -coh[e])
+                lim = mu[e] * (n0 + coh[e])
+                n2 = min(max(r2 + relax * (n2 - r2), -lim), lim)
+            d0 = n0 - r0
+            d2 = n2 - r2
+            r[e, 0] = n0
+            r[e, 2] = n2
+            apply_impulse(J, e, a, b, d0, 0.0, d2, vel, inv_m)
+            dv2 += (W[e, 0, 0] * d0) ** 2 + (W[e, 2, 2] * d2) ** 2
+            wr2 += (W[e, 0, 0] * n0) ** 2 + (W[e, 2, 2] * n2) ** 2
+        else:
+            r0 = r[e, 0]
+            r1 = r[e, 1]
+            r2 = r[e, 2]
+            c = coh[e]
+            u0 = _rel_vel(J, e, 0, vel, a, b) + gv[e, 0]
+            u1 = _rel_vel(J, e, 1, vel, a, b) + gv[e, 1]
+            u2 = _rel_vel(J, e, 2, vel, a, b)
+            # fast path: the side stays closed and sticking, r = r - W⁻¹ ũ
+            # (W itself is only read when the side changes state)
+            ok = False
+            if Wi[e, 6] > 0.0:
+                n0 = r0 - (Wi[e, 0] * u0 + Wi[e, 1] * u1 + Wi[e, 2] * u2)
+                n1 = r1 - (Wi[e, 1] * u0 + Wi[e, 3] * u1 + Wi[e, 4] * u2)
+                n2 = r2 - (Wi[e, 2] * u0 + Wi[e, 4] * u1 + Wi[e, 5] * u2)
+                ok = n0 + c > 0.0 and n1 + c > 0.0 and abs(n2) < mu[e] * (n0 + n1 + 2.0 * c)
+            if not ok:
+                w00 = W[e, 0, 0]
+                w01 = W[e, 0, 1]
+                w02 = W[e, 0, 2]
+                w11 = W[e, 1, 1]
+                w12 = W[e, 1, 2]
+                w22 = W[e, 2, 2]
+                q0 = u0 - w00 * r0 - w01 * r1 - w02 * r2
+                q1 = u1 - w01 * r0 - w11 * r1 - w12 * r2
+                q2 = u2 - w02 * r0 - w12 * r1 - w22 * r2
+                _, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu[e], r0, r1, r2)
+            if relax != 1.0:
+                n0 = max(r0 + relax * (n0 - r0), -c)
+                n1 = max(r1 + relax * (n1 - r1), -c)
+                lim = mu[e] * (n0 + n1 + 2.0 * c)
+                n2 = min(max(r2 + relax * (n2 - r2), -lim), lim)
+            d0 = n0 - r0
+            d1 = n1 - r1
+            d2 = n2 - r2
+            r[e, 0] = n0
+            r[e, 1] = n1
+            r[e, 2] = n2
+            apply_impulse(J, e, a, b, d0, d1, d2, vel, inv_m)
+            g0 = Wi[e, 7]
+            g1 = Wi[e, 8]
+            g2 = Wi[e, 9]
+            dv2 += (g0 * d0) ** 2 + (g1 * d1) ** 2 + (g2 * d2) ** 2
+            wr2 += (g0 * n0) ** 2 + (g1 * n1) ** 2 + (g2 * n2) ** 2
+    return dv2, wr2
+
+
+@njit(cache=True)
+def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max_sweeps, check_every, bound, vscale, relax, accel=0):
     """Run NLGS sweeps in place on ``r`` and ``vel`` (``vel`` must already
     include the warm-start impulses ``r``).
 
@@ -188,6 +263,13 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     ``relax`` is the over-relaxation factor ω (1 = plain NLGS): each local
     solution is applied as r + ω (r_loc - r), projected back onto the
     admissible set (shifted cone).
+
+    ``accel = 1`` wraps the sweeps in the nonsmooth nonlinear conjugate
+    gradient (NNCG) of Silcowitz, Niebe & Erleben (2010): with g_k the change
+    made by sweep k, r ← r + β p, p ← g_k + β p, β = |g_k|²/|g_{k-1}|²
+    (W-diagonal weights; restart p = g_k when β > 1). The convergence test is
+    made on the plain sweep's change, before any extrapolation, so the
+    returned r is always the projected output of a sweep.
 
     Returns (sweeps, Q, error_estimate, converged, bad_element) where
     bad_element >= 0 names the first element whose impulse became non-finite.
@@ -202,76 +284,14 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     for e in range(ne):
         nrows += 1 + npts[e]
     floor2 = vscale * vscale * nrows
+    na = ne if accel else 0
+    r_before = np.empty((na, 3))
+    p = np.zeros((na, 3))
+    g2_prev = 0.0
     for sweep in range(1, max_sweeps + 1):
-        dv2 = 0.0
-        wr2 = 0.0
-        for oi in range(ne):
-            e = order[oi]
-            a = ea[e]
-            b = eb[e]
-            if npts[e] == 1:
-                un = _rel_vel(J, e, 0, vel, a, b)
-                ut = _rel_vel(J, e, 2, vel, a, b)
-                r0 = r[e, 0]
-                r2 = r[e, 2]
-                qn = un - W[e, 0, 0] * r0 - W[e, 0, 2] * r2 + gv[e, 0]
-                qt = ut - W[e, 2, 0] * r0 - W[e, 2, 2] * r2
-                n0, n2 = local_point(qn, qt, W[e, 0, 0], W[e, 0, 2], W[e, 2, 2], coh[e], mu[e])
-                if relax != 1.0:
-                    n0 = max(r0 + relax * (n0 - r0), -coh[e])
-                    lim = mu[e] * (n0 + coh[e])
-                    n2 = min(max(r2 + relax * (n2 - r2), -lim), lim)
-                d0 = n0 - r0
-                d2 = n2 - r2
-                r[e, 0] = n0
-                r[e, 2] = n2
-                apply_impulse(J, e, a, b, d0, 0.0, d2, vel, inv_m)
-                dv2 += (W[e, 0, 0] * d0) ** 2 + (W[e, 2, 2] * d2) ** 2
-                wr2 += (W[e, 0, 0] * n0) ** 2 + (W[e, 2, 2] * n2) ** 2
-            else:
-                r0 = r[e, 0]
-                r1 = r[e, 1]
-                r2 = r[e, 2]
-                c = coh[e]
-                u0 = _rel_vel(J, e, 0, vel, a, b) + gv[e, 0]
-                u1 = _rel_vel(J, e, 1, vel, a, b) + gv[e, 1]
-                u2 = _rel_vel(J, e, 2, vel, a, b)
-                # fast path: the side stays closed and sticking, r = r - W⁻¹ ũ
-                # (W itself is only read when the side changes state)
-                ok = False
-                if Wi[e, 6] > 0.0:
-                    n0 = r0 - (Wi[e, 0] * u0 + Wi[e, 1] * u1 + Wi[e, 2] * u2)
-                    n1 = r1 - (Wi[e, 1] * u0 + Wi[e, 3] * u1 + Wi[e, 4] * u2)
-                    n2 = r2 - (Wi[e, 2] * u0 + Wi[e, 4] * u1 + Wi[e, 5] * u2)
-                    ok = n0 + c > 0.0 and n1 + c > 0.0 and abs(n2) < mu[e] * (n0 + n1 + 2.0 * c)
-                if not ok:
-                    w00 = W[e, 0, 0]
-                    w01 = W[e, 0, 1]
-                    w02 = W[e, 0, 2]
-                    w11 = W[e, 1, 1]
-                    w12 = W[e, 1, 2]
-                    w22 = W[e, 2, 2]
-                    q0 = u0 - w00 * r0 - w01 * r1 - w02 * r2
-                    q1 = u1 - w01 * r0 - w11 * r1 - w12 * r2
-                    q2 = u2 - w02 * r0 - w12 * r1 - w22 * r2
-                    _, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu[e], r0, r1, r2)
-                if relax != 1.0:
-                    n0 = max(r0 + relax * (n0 - r0), -c)
-                    n1 = max(r1 + relax * (n1 - r1), -c)
-                    lim = mu[e] * (n0 + n1 + 2.0 * c)
-                    n2 = min(max(r2 + relax * (n2 - r2), -lim), lim)
-                d0 = n0 - r0
-                d1 = n1 - r1
-                d2 = n2 - r2
-                r[e, 0] = n0
-                r[e, 1] = n1
-                r[e, 2] = n2
-                apply_impulse(J, e, a, b, d0, d1, d2, vel, inv_m)
-                g0 = Wi[e, 7]
-                g1 = Wi[e, 8]
-                g2 = Wi[e, 9]
-                dv2 += (g0 * d0) ** 2 + (g1 * d1) ** 2 + (g2 * d2) ** 2
-                wr2 += (g0 * n0) ** 2 + (g1 * n1) ** 2 + (g2 * n2) ** 2
+        if accel:
+            r_before[:ne] = r[:ne]
+        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax)
         if not np.isfinite(dv2):
             for e in range(ne):
                 for k in range(3):
@@ -300,7 +320,33 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
             err = Q
         if err <= tol:
             return sweep, Q, err, True, -1
+        if accel:
+            g2_prev = _nncg_step(ne, ea, eb, npts, J, r, r_before, p, vel, inv_m, dv2, g2_prev)
     return max_sweeps, Q, err, False, -1
+
+
+@njit(cache=True)
+def _nncg_step(ne, ea, eb, npts, J, r, r_before, p, vel, inv_m, g2, g2_prev):
+    """NNCG update after a sweep whose change is r - r_before (weighted norm² g2)."""
+    beta = g2 / g2_prev if g2_prev > 0.0 else 2.0
+    if beta > 1.0:  # restart: steepest (plain sweep) direction
+        beta = 0.0
+    for e in range(ne):
+        g0 = r[e, 0] - r_before[e, 0]
+        g1 = r[e, 1] - r_before[e, 1]
+        gt = r[e, 2] - r_before[e, 2]
+        if beta > 0.0:
+            d0 = beta * p[e, 0]
+            d1 = beta * p[e, 1] if npts[e] == 2 else 0.0
+            d2 = beta * p[e, 2]
+            r[e, 0] += d0
+            r[e, 1] += d1
+            r[e, 2] += d2
+            apply_impulse(J, e, ea[e], eb[e], d0, d1, d2, vel, inv_m)
+        p[e, 0] = g0 + beta * p[e, 0]
+        p[e, 1] = g1 + beta * p[e, 1]
+        p[e, 2] = gt + beta * p[e, 2]
+    return g2
 
 
 @njit(cache=True)

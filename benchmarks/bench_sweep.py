@@ -42,36 +42,44 @@ def time_sweeps(sim, order, sweeps, repeats=5):
     return best
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--nv", type=int, default=1000)
-    ap.add_argument("--crush-nv", type=int, default=500)
-    ap.add_argument("--sweeps", type=int, default=2000)
-    args = ap.parse_args()
-    sim = loaded_sim(args.nv)
+def kernel_ns(nv, sweeps):
+    """ns per element update and per contact point of the NLGS sweep on a loaded n_v disk (both orders)."""
+    sim = loaded_sim(nv)
     ne = sim.ne
     npoints = int(sim.npts[:ne].sum())
     inter = np.empty(ne, dtype=np.int64)
     ncol = interleaved_order(ne, sim.ea, sim.eb, sim.nb, inter)
     sorted_ = np.arange(ne, dtype=np.int64)
     time_sweeps(sim, inter, 10, 1)  # compile
-    t_i = time_sweeps(sim, inter, args.sweeps)
-    t_s = time_sweeps(sim, sorted_, args.sweeps)
-    per = 1e9 / (args.sweeps * ne)
-    print(f"n_v = {args.nv}: {ne} contact elements ({npoints} contact points, {ncol} colours), {args.sweeps} sweeps, best of 5")
-    print(f"  interleaved order : {t_i * per:6.1f} ns per element update, {t_i * 1e9 / (args.sweeps * npoints):6.1f} ns per contact point")
-    print(f"  body-sorted order : {t_s * per:6.1f} ns per element update, {t_s * 1e9 / (args.sweeps * npoints):6.1f} ns per contact point")
-    print(f"  ratio sorted / interleaved = {t_s / t_i:.2f}")
+    t_i = time_sweeps(sim, inter, sweeps)
+    t_s = time_sweeps(sim, sorted_, sweeps)
+    return dict(nv=nv, elements=ne, points=npoints, colours=ncol, sweeps=sweeps,
+                ns_element=t_i * 1e9 / (sweeps * ne), ns_point=t_i * 1e9 / (sweeps * npoints),
+                ns_element_sorted=t_s * 1e9 / (sweeps * ne), ns_point_sorted=t_s * 1e9 / (sweeps * npoints))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--nv", type=int, default=1000)
+    ap.add_argument("--crush-nv", type=int, default=500)
+    ap.add_argument("--sweeps", type=int, default=2000)
+    args = ap.parse_args()
+    k = kernel_ns(args.nv, args.sweeps)
+    print(f"n_v = {args.nv}: {k['elements']} contact elements ({k['points']} contact points, {k['colours']} colours), {args.sweeps} sweeps, best of 5")
+    print(f"  interleaved order : {k['ns_element']:6.1f} ns per element update, {k['ns_point']:6.1f} ns per contact point")
+    print(f"  body-sorted order : {k['ns_element_sorted']:6.1f} ns per element update, {k['ns_point_sorted']:6.1f} ns per contact point")
+    print(f"  ratio sorted / interleaved = {k['ns_element_sorted'] / k['ns_element']:.2f}")
     tess = generate(0.01, n_v=args.crush_nv, lam=0.8, seed=1)
-    t = time.perf_counter()
-    res = crush(tess, CrushParams())
-    s = res.summary
-    print(
-        f"default crush, n_v = {args.crush_nv} (mu_s = 0.3, seed 1): {time.perf_counter() - t:.1f} s wall, "
-        f"{s['n_steps']} steps, {s['total_sweeps']} sweeps ({s['total_sweeps'] / s['n_steps']:.0f} per step), "
-        f"sigma_p/sigma_c = {s['sigma_p_over_sigma_c']:.3f}, non-converged steps {s['nonconverged_steps']} "
-        f"({s['nonconverged_steps_to_peak']} up to the peak)"
-    )
+    for label, kw in (("default (NNCG)", {}), ("plain NLGS", dict(accel="none"))):
+        t = time.perf_counter()
+        res = crush(tess, CrushParams(**kw))
+        s = res.summary
+        print(
+            f"{label} crush, n_v = {args.crush_nv} (mu_s = 0.3, seed 1): {time.perf_counter() - t:.1f} s wall, "
+            f"{s['n_steps']} steps, {s['total_sweeps']} sweeps ({s['total_sweeps'] / s['n_steps']:.0f} per step), "
+            f"sigma_p/sigma_c = {s['sigma_p_over_sigma_c']:.3f}, non-converged steps {s['nonconverged_steps']} "
+            f"({s['nonconverged_steps_to_peak']} up to the peak)"
+        )
 
 
 if __name__ == "__main__":

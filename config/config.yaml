@@ -21,6 +21,11 @@ crush:
   load_step: 2.0e-3        # Delta(F/d)/sigma_c per step: sigma_p converged to <0.5 % at this step (README, tests)
   tol: 1.0e-6              # Quad norm; ~1 % on sigma_p (pitfalls §9); 1e-5 would be ~5 % low
   max_sweeps: 100000
+  accel: nncg              # conjugate-gradient-accelerated NLGS: same tolerance, ~2x fewer sweeps (README, Speed)
+  # Once sigma_F is 3 % below the peak after a break, cap the sweeps per step: sigma_p is settled
+  # and the remaining steps only carry the run to the failure test (a recovery rewinds and redoes
+  # them uncapped). Off (null) where a figure shows the post-peak state (Figs 4, 5, 8).
+  post_peak_sweeps: 2000
   # Stop as "no_failure" once the spring force reaches 30 sigma_c d: 25x the paper's largest
   # strength (1.2 sigma_c), far above any peak we measured on disks that do fail (<= ~12), so a
   # censored run is genuinely unbreakable at this load (frictional struts, LP bound unbounded).
@@ -44,7 +49,7 @@ fig4:
   n_v: 200
   lam: [0.0, 0.8]
   seed: 1
-  crush: {mu_s: 0.3}
+  crush: {mu_s: 0.3, post_peak_sweeps: null}
 
 # Fig 5: sigma_a vs eps_a for several sigma_c on one tessellation; mu_s = 0.3, lambda = 0.8, n_v = 50.
 fig5:
@@ -53,7 +58,7 @@ fig5:
   seed: 1
   samples: 1               # the paper shows one curve per sigma_c
   sigma_c: [1.0e+5, 3.0e+5, 1.0e+6, 3.0e+6, 1.0e+7, 3.0e+7]   # Pa, down to low cohesion
-  crush: {mu_s: 0.3}
+  crush: {mu_s: 0.3, post_peak_sweeps: null}
 
 # Fig 6: <sigma_p>/sigma_c vs mu_s: 11 values in [0, 1], 9 tessellations each, n_v = 500.
 fig6:
@@ -78,7 +83,7 @@ fig8:
   n_v: 500
   lam: 0.8
   seed: 1
-  crush: {mu_s: 0.3}
+  crush: {mu_s: 0.3, post_peak_sweeps: null}
 
 # Fig 9: size effect, 16 (d, d0) combinations x 11 tessellations at lambda = 0.8, and lambda = 0.
 # The paper does not give the n_v range: 50 ... ~1000 cells, the range of its other figures,
@@ -135,8 +140,9 @@ accuracy:
     base: {sigma_c: 1.0e+7, mu_s: 0.3, platen_friction: 0.3}
     # tightest setting = the reference of every error; `refinement` is the
     # next-tightest, shown to move sigma_p much less than the errors plotted
-    reference: {tol: 1.0e-8, load_step: 5.0e-4}
-    refinement: {tol: 1.0e-7, load_step: 1.0e-3}
+    # (plain NLGS, the paper's method, so the accelerated defaults are measured against it)
+    reference: {tol: 1.0e-8, load_step: 5.0e-4, accel: none}
+    refinement: {tol: 1.0e-7, load_step: 1.0e-3, accel: none}
     # the production defaults (CrushParams defaults unless overridden here)
     default: {}
     # the paper's own solver regime (LMGC90-like: imposed platen velocity,
@@ -154,11 +160,13 @@ accuracy:
       load_step: [1.0e-2, 5.0e-3, 2.0e-3, 1.0e-3]
       max_sweeps: [100, 1000, 10000]
       spring_period: [20.0, 80.0]  # loading-frame compliance (stiffness ~ 1/period^2)
+      accel: [none]                # plain NLGS at the default tolerance
     # knobs jointly (coarse ... fine)
     joint:
       - {tol: 1.0e-3, load_step: 1.0e-2}
       - {tol: 1.0e-4, load_step: 5.0e-3}
       - {tol: 1.0e-5, load_step: 2.0e-3}
+      - {accel: none, tol: 1.0e-7}  # plain NLGS one decade tighter
     # a setting qualifies as a default when its worst |sigma_p error| over the
     # disks is below scatter_fraction x the sample-to-sample scatter (CV) of sigma_p
     scatter_fraction: 0.2
@@ -200,3 +208,12 @@ accuracy:
     full_extra:
       - {name: n_v_large, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [1000]}}
       - {name: n_v_huge, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [4000]}, params: {max_steps: 300}}
+
+# Speed report (`snakemake -c2 benchmarks` -> results/benchmarks.md, results/tables/benchmarks_cost.csv,
+# results/figures/cost_vs_nv.{png,pdf}); one crush per n_v (lambda = 0.8, mu_s = 0.3, seed 1).
+benchmarks:
+  nv: [50, 100, 200, 500, 1000, 2000]
+  baseline_max_nv: 1000    # plain NLGS is run up to this n_v (it is the slow part)
+  reference_nv: [500, 1000]  # tol / 10 runs: the sigma_p error of the defaults
+  kernel_nv: 1000
+  kernel_sweeps: 2000

@@ -33,3 +33,5 @@ fig9:
     d: [0.008, 0.012]
     lam: [0.8]
   crush: {mu_s: 0.0}
+
+benchmarks: {nv: [20, 40], baseline_max_nv: 40, reference_nv: [40], kernel_nv: 100, kernel_sweeps: 100}

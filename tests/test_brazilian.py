@@ -93,6 +93,32 @@ def test_peak_insensitive_to_spring_stiffness_and_break_velocity(disk40):
         assert abs(sp / ref - 1) < 0.01, (kw, sp, ref)
 
 
+def test_plain_and_accelerated_nlgs_reach_the_same_peak(crush50, disk50):
+    """NNCG (the default) and plain NLGS converge to the same μs = 0 peak (the collapse load, unique) within 1 %;
+    NNCG needs fewer sweeps to get there."""
+    plain = crush(disk50, CrushParams(mu_s=0.0, sigma_c=SC, accel="none")).summary
+    acc = crush50.summary
+    assert acc["params"]["accel"] == "nncg"
+    assert abs(acc["sigma_p"] / plain["sigma_p"] - 1) < 0.01, (acc["sigma_p"], plain["sigma_p"])
+    pre = lambda s: s["total_sweeps"]  # noqa: E731
+    assert pre(acc) < pre(plain), (pre(acc), pre(plain))
+
+
+def test_post_peak_cap_leaves_the_peak_and_the_failure_unchanged(disk40):
+    """Capping the sweeps once σ_F is past the peak changes nothing up to the peak (bit-identical rows) and the run still ends failed."""
+    full = crush(disk40, CrushParams(mu_s=0.3))
+    cap = crush(disk40, CrushParams(mu_s=0.3, post_peak_sweeps=50))
+    assert cap.summary["status"] == full.summary["status"] == "failed"
+    assert cap.summary["sigma_p"] == full.summary["sigma_p"]
+    pk = full.summary["peak_step"]
+    cols = ["sigma_F", "sweeps", "broken"]
+    assert cap.series[cap.series.step <= pk][cols].equals(full.series[full.series.step <= pk][cols])
+    assert cap.summary["post_peak_capped_steps"] >= 1
+    capped = cap.series[cap.series.capped]
+    assert (capped.sweeps <= 50).all() and (capped.step > pk).all()
+    assert full.summary["post_peak_capped_steps"] == 0
+
+
 def test_determinism(disk40):
     """Same inputs ⇒ bit-identical series (all columns but wall time) and summary."""
     p = CrushParams(mu_s=0.2, max_steps=150)
@@ -152,6 +178,9 @@ def test_velocity_mode_runs(disk40):
         (dict(tol=0.0), "tol"),
         (dict(max_sweeps=0), "max_sweeps"),
         (dict(norm="l2"), "norm"),
+        (dict(accel="cg"), "accel"),
+        (dict(post_peak_sweeps=0), "post_peak_sweeps"),
+        (dict(post_peak_drop=1.5), "post_peak_drop"),
     ],
 )
 def test_bad_crush_parameters(disk40, kw, field):

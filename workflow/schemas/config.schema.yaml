@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: bcm workflow configuration (see config/config.yaml for the meaning of every key)
 type: object
 additionalProperties: false
-required: [d, pole, crush, stats, fig1, fig4, fig5, fig6, fig7, fig8, fig9, accuracy]
+required: [d, pole, crush, stats, fig1, fig4, fig5, fig6, fig7, fig8, fig9, accuracy, benchmarks]
 $defs:
   pos: {type: number, exclusiveMinimum: 0}
   lam: {type: number, minimum: 0, exclusiveMaximum: 0.83}
@@ -54,6 +54,7 @@ $defs:
       norm: {enum: [quad, bound]}
       relax: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
       order: {enum: [interleaved, sorted]}
+      accel: {enum: [none, nncg]}
       max_sweeps: {type: integer, minimum: 1}
       check_every: {type: integer, minimum: 1}
       strict: {type: boolean}
@@ -63,7 +64,19 @@ $defs:
       max_strain: {$ref: "#/$defs/pos"}
       max_stress_ratio: {$ref: "#/$defs/pos"}
       max_steps: {type: integer, minimum: 1}
+      post_peak_sweeps: {oneOf: [{type: "null"}, {type: integer, minimum: 1}]}
+      post_peak_drop: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
 properties:
+  benchmarks:
+    type: object
+    additionalProperties: false
+    required: [nv, baseline_max_nv, reference_nv, kernel_nv, kernel_sweeps]
+    properties:
+      nv: {type: array, minItems: 1, items: {type: integer, minimum: 2}}
+      baseline_max_nv: {type: integer, minimum: 0}
+      reference_nv: {type: array, items: {type: integer, minimum: 2}}
+      kernel_nv: {type: integer, minimum: 2}
+      kernel_sweeps: {type: integer, minimum: 1}
   accuracy:
     type: object
     additionalProperties: false

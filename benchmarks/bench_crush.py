@@ -1,0 +1,190 @@
+"""Cost of one crush against n_v, at the production defaults and for the plain-NLGS baseline.
+
+For each n_v (one tessellation, λ = 0.8, μs = 0.3, seed 1): wall time, steps,
+sweeps per step and σp of a crush at the defaults (NNCG-accelerated NLGS,
+post-peak sweep cap as in config/config.yaml) and, up to ``--baseline-max-nv``,
+of the plain-NLGS baseline (``accel="none"``, no cap), measured in the same
+run so their ratio is meaningful on a shared machine. For the n_v listed in
+``--reference-nv`` a tighter run (tolerance ÷ 10, same accelerated solver)
+gives the σp error of the defaults. A log–log least-squares fit gives the
+cost exponent of the defaults (wall ∝ n_v^a). Also measures the NLGS kernel
+(ns per contact update, bench_sweep.py).
+
+    python benchmarks/bench_crush.py [--nv 50 100 200 500 1000] [--baseline-max-nv 1000]
+        [--reference-nv 500 1000] [--md FILE] [--csv FILE] [--fig STEM]
+
+``--md``/``--csv``/``--fig`` write the report, the table and the plot
+(STEM.png, STEM.pdf), each to a temporary name, then renamed
+(``snakemake -c2 benchmarks`` writes results/benchmarks.md this way).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+
+from bcm.brazilian import CrushParams, crush
+from bcm.tessellation import generate
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_sweep  # noqa: E402
+
+DEFAULTS = dict(mu_s=0.3, accel="nncg", post_peak_sweeps=2000)
+BASELINE = dict(mu_s=0.3, accel="none", post_peak_sweeps=None)
+
+
+def one(tess, kw, label, nv, log):
+    t = time.perf_counter()
+    res = crush(tess, CrushParams(max_stress_ratio=10.0, **kw))
+    wall = time.perf_counter() - t
+    s = res.summary
+    se = res.series
+    pre = se[se.step <= s["peak_step"]]
+    row = dict(
+        n_v=nv, n_cells=s["n_cells"], run=label, status=s["status"], sigma_p_over_sigma_c=s["sigma_p_over_sigma_c"],
+        wall_time=wall, steps=s["n_steps"], total_sweeps=s["total_sweeps"], sweeps_per_step=s["total_sweeps"] / max(1, s["n_steps"]),
+        sweeps_per_step_to_peak=float(pre.sweeps.mean()) if len(pre) else float("nan"),
+        nonconverged_steps_to_peak=s["nonconverged_steps_to_peak"], post_peak_capped_steps=s["post_peak_capped_steps"],
+    )
+    log(f"  n_v={nv:5d} {label:9s}: {row['status']:10s} sigma_p/sigma_c={row['sigma_p_over_sigma_c']:.4f}  "
+        f"{wall:8.1f} s  {row['steps']} steps  {row['sweeps_per_step']:.0f} sweeps/step")
+    return row
+
+
+def fit_exponent(nv, wall):
+    x, y = np.log(np.asarray(nv, float)), np.log(np.asarray(wall, float))
+    if len(x) < 2:
+        return float("nan")
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def run(nvs, baseline_max_nv, reference_nv, log=print):
+    rows = []
+    for nv in nvs:
+        tess = generate(0.01, n_v=nv, lam=0.8, seed=1)
+        rows.append(one(tess, DEFAULTS, "default", nv, log))
+        if nv <= baseline_max_nv:
+            rows.append(one(tess, BASELINE, "baseline", nv, log))
+        if nv in reference_nv:
+            rows.append(one(tess, dict(DEFAULTS, tol=CrushParams().tol / 10), "reference", nv, log))
+    return pd.DataFrame(rows)
+
+
+def _atomic(path, write):
+    tmp = f"{path}.tmp{os.getpid()}"
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def plot(table, path_stem):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(4.5, 3.4))
+    for label, marker in (("default", "o"), ("baseline", "s")):
+        t = table[table.run == label]
+        if len(t):
+            a = fit_exponent(t.n_v, t.wall_time)
+            ax.loglog(t.n_v, t.wall_time, marker + "-", label=f"{label} (slope {a:.2f})")
+    nv = np.array(sorted(table.n_v.unique()), float)
+    if len(nv) >= 2:
+        t0 = table[(table.run == "default")].wall_time.iloc[0]
+        ax.loglog(nv, t0 * (nv / nv[0]) ** 1.5, "k:", lw=0.8, label=r"$\propto n_v^{1.5}$ (goal)")
+    ax.set_xlabel(r"$n_v$ (cells)")
+    ax.set_ylabel("wall time of one crush (s)")
+    ax.legend(fontsize=7, frameon=False)
+    fig.tight_layout()
+    for ext in ("png", "pdf"):
+        _atomic(f"{path_stem}.{ext}", lambda p, e=ext: fig.savefig(p, dpi=200, format=e))
+    plt.close(fig)
+
+
+def markdown(table, kernel):
+    d = table[table.run == "default"].set_index("n_v")
+    b = table[table.run == "baseline"].set_index("n_v")
+    r = table[table.run == "reference"].set_index("n_v")
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
+        "one process, measured in one run (ratios are what carry over).",
+        "",
+        "## NLGS kernel",
+        "",
+        f"n_v = {kernel['nv']}, {kernel['elements']} contact elements ({kernel['points']} contact points): "
+        f"{kernel['ns_element']:.1f} ns per element update = {kernel['ns_point']:.1f} ns per contact point "
+        f"(interleaved order); body-sorted order {kernel['ns_point_sorted']:.1f} ns per point.",
+        "",
+        "## One crush against n_v (λ = 0.8, μs = 0.3, seed 1)",
+        "",
+        "default = NNCG-accelerated NLGS, tol 1e-6, post-peak sweep cap 2000; baseline = plain NLGS, same "
+        "tolerance, no cap; reference = default at tol 1e-7 (σp error of the default against it).",
+        "",
+        "| n_v | status | σp/σc | wall (s) | steps | sweeps/step | baseline wall (s) | baseline sweeps/step | speed-up | σp error vs reference |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for nv, row in d.iterrows():
+        bw = b.wall_time.get(nv, float("nan"))
+        bs = b.sweeps_per_step.get(nv, float("nan"))
+        ref = r.sigma_p_over_sigma_c.get(nv, float("nan"))
+        err = row.sigma_p_over_sigma_c / ref - 1 if math.isfinite(ref) else float("nan")
+        lines.append(
+            f"| {nv} | {row.status} | {row.sigma_p_over_sigma_c:.4f} | {row.wall_time:.1f} | {row.steps} | "
+            f"{row.sweeps_per_step:.0f} | {bw:.1f} | {bs:.0f} | {bw / row.wall_time:.2f} | "
+            + (f"{100 * err:+.2f} %" if math.isfinite(err) else "–") + " |"
+        )
+    a_d = fit_exponent(d.index, d.wall_time)
+    a_b = fit_exponent(b.index, b.wall_time) if len(b) else float("nan")
+    lines += [
+        "",
+        f"Fitted cost exponent (wall ∝ n_v^a, least squares in log–log): default a = {a_d:.2f}, baseline a = {a_b:.2f} "
+        "(goal ≤ 1.5). Plot: cost_vs_nv.png.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--nv", type=int, nargs="+", default=[50, 100, 200, 500, 1000])
+    ap.add_argument("--baseline-max-nv", type=int, default=1000)
+    ap.add_argument("--reference-nv", type=int, nargs="*", default=[500, 1000])
+    ap.add_argument("--kernel-nv", type=int, default=1000)
+    ap.add_argument("--kernel-sweeps", type=int, default=2000)
+    ap.add_argument("--md", default=None, help="write the Markdown report here")
+    ap.add_argument("--csv", default=None, help="write the cost table here")
+    ap.add_argument("--fig", default=None, help="write the cost-vs-n_v plot to STEM.png and STEM.pdf")
+    args = ap.parse_args(argv)
+    for name in ("nv", "reference_nv"):
+        bad = [v for v in getattr(args, name) if v < 2]
+        if bad:
+            ap.error(f"--{name.replace('_', '-')} values must be integers >= 2, got {bad}")
+    kernel = bench_sweep.kernel_ns(args.kernel_nv, args.kernel_sweeps)
+    print(f"NLGS kernel, n_v = {args.kernel_nv}: {kernel['ns_element']:.1f} ns per element update, "
+          f"{kernel['ns_point']:.1f} ns per contact point", flush=True)
+    t0 = time.perf_counter()
+    table = run(args.nv, args.baseline_max_nv, set(args.reference_nv), log=lambda m: print(m, flush=True))
+    md = markdown(table, kernel)
+    print(md)
+    if args.csv:
+        _atomic(args.csv, lambda p: table.to_csv(p, index=False))
+    if args.fig:
+        plot(table, args.fig)
+    if args.md:
+        _atomic(args.md, lambda p: open(p, "w").write(md))
+    d = table[table.run == "default"]
+    print(f"benchmarks done in {time.perf_counter() - t0:.0f} s: {len(table)} crushes, "
+          f"cost exponent {fit_exponent(d.n_v, d.wall_time):.2f}")
+
+
+if __name__ == "__main__":
+    main()

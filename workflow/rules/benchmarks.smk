@@ -1,0 +1,32 @@
+# Speed report: results/benchmarks.md (NLGS kernel ns per update; one crush vs n_v at the defaults
+# and for the plain-NLGS baseline, measured in the same job; cost exponent; sigma_p error of the
+# defaults). Not part of `all`: timings depend on the machine, so it runs only when asked for
+# (`snakemake -c2 benchmarks`). One job on purpose: the ratios need both runs on an idle core.
+
+
+rule benchmarks:
+    input:
+        crush="benchmarks/bench_crush.py",
+        sweep="benchmarks/bench_sweep.py",
+    output:
+        md="results/benchmarks.md",
+        table="results/tables/benchmarks_cost.csv",
+        png="results/figures/cost_vs_nv.png",
+        pdf="results/figures/cost_vs_nv.pdf",
+    log:
+        "results/logs/benchmarks.log",
+    conda:
+        "../envs/bcm.yaml"
+    threads: workflow.cores
+    params:
+        nv=" ".join(str(v) for v in config["benchmarks"]["nv"]),
+        baseline_max_nv=config["benchmarks"]["baseline_max_nv"],
+        reference_nv=" ".join(str(v) for v in config["benchmarks"]["reference_nv"]),
+        kernel_nv=config["benchmarks"]["kernel_nv"],
+        kernel_sweeps=config["benchmarks"]["kernel_sweeps"],
+        stem=subpath(output.png, strip_suffix=".png"),
+    shell:
+        "python {input.crush} --nv {params.nv} --baseline-max-nv {params.baseline_max_nv} "
+        "--reference-nv {params.reference_nv} --kernel-nv {params.kernel_nv} "
+        "--kernel-sweeps {params.kernel_sweeps} --md {output.md} --csv {output.table} "
+        "--fig {params.stem} > {log} 2>&1"
