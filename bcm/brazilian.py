@@ -70,7 +70,7 @@ class CrushParams:
     dt: float | None = None  # s; default dt_factor · d0 · sqrt(density/σc)
     dt_factor: float = 0.01
     break_velocity_factor: float = 0.3  # break speed / driver speed
-    tol: float = 1e-6
+    tol: float = 1e-7  # Quad norm; 1e-6 is 2-7 % low on n_v >= 200 disks (README, Accuracy and cost)
     norm: str = "quad"
     relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
     order: str = "interleaved"  # NLGS contact order: "interleaved" | "sorted"

@@ -285,12 +285,16 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
         nrows += 1 + npts[e]
     floor2 = vscale * vscale * nrows
     na = ne if accel else 0
+    nba = vel.shape[0] if accel else 0
     r_before = np.empty((na, 3))
     p = np.zeros((na, 3))
+    vel_before = np.empty((nba, 3))
+    vp = np.zeros((nba, 3))
     g2_prev = 0.0
     for sweep in range(1, max_sweeps + 1):
         if accel:
             r_before[:ne] = r[:ne]
+            vel_before[:] = vel
         dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax)
         if not np.isfinite(dv2):
             for e in range(ne):
@@ -321,31 +325,32 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
         if err <= tol:
             return sweep, Q, err, True, -1
         if accel:
-            g2_prev = _nncg_step(ne, ea, eb, npts, J, r, r_before, p, vel, inv_m, dv2, g2_prev)
+            g2_prev = _nncg_step(ne, nba, r, r_before, p, vel, vel_before, vp, dv2, g2_prev)
     return max_sweeps, Q, err, False, -1
 
 
 @njit(cache=True)
-def _nncg_step(ne, ea, eb, npts, J, r, r_before, p, vel, inv_m, g2, g2_prev):
-    """NNCG update after a sweep whose change is r - r_before (weighted norm² g2)."""
+def _nncg_step(ne, nb, r, r_before, p, vel, vel_before, vp, g2, g2_prev):
+    """NNCG update after a sweep whose change is r - r_before (weighted norm² g2).
+
+    The velocity change of the direction p, M⁻¹ H p, is kept per body in
+    ``vp``: the sweep's own velocity change vel - vel_before is M⁻¹ H g, so
+    the extrapolation costs O(bodies), with no contact-by-contact products.
+    """
     beta = g2 / g2_prev if g2_prev > 0.0 else 2.0
     if beta > 1.0:  # restart: steepest (plain sweep) direction
         beta = 0.0
     for e in range(ne):
-        g0 = r[e, 0] - r_before[e, 0]
-        g1 = r[e, 1] - r_before[e, 1]
-        gt = r[e, 2] - r_before[e, 2]
-        if beta > 0.0:
-            d0 = beta * p[e, 0]
-            d1 = beta * p[e, 1] if npts[e] == 2 else 0.0
-            d2 = beta * p[e, 2]
-            r[e, 0] += d0
-            r[e, 1] += d1
-            r[e, 2] += d2
-            apply_impulse(J, e, ea[e], eb[e], d0, d1, d2, vel, inv_m)
-        p[e, 0] = g0 + beta * p[e, 0]
-        p[e, 1] = g1 + beta * p[e, 1]
-        p[e, 2] = gt + beta * p[e, 2]
+        for k in range(3):
+            g = r[e, k] - r_before[e, k]
+            pk = beta * p[e, k]
+            r[e, k] += pk
+            p[e, k] = g + pk
+    for b in range(nb):
+        for k in range(3):
+            dv = beta * vp[b, k]
+            vp[b, k] = vel[b, k] - vel_before[b, k] + dv
+            vel[b, k] += dv
     return g2
 
 

@@ -126,8 +126,9 @@ def markdown(table, kernel):
         "",
         "## One crush against n_v (λ = 0.8, μs = 0.3, seed 1)",
         "",
-        "default = NNCG-accelerated NLGS, tol 1e-6, post-peak sweep cap 2000; baseline = plain NLGS, same "
-        "tolerance, no cap; reference = default at tol 1e-7 (σp error of the default against it).",
+        f"default = NNCG-accelerated NLGS, tol {CrushParams().tol:g}, post-peak sweep cap "
+        f"{DEFAULTS['post_peak_sweeps']}; baseline = plain NLGS, same tolerance, no cap; reference = default at "
+        f"tol {CrushParams().tol / 10:g} (σp error of the default against it). Runs stop as no_failure at 10 σc.",
         "",
         "| n_v | status | σp/σc | wall (s) | steps | sweeps/step | baseline wall (s) | baseline sweeps/step | speed-up | σp error vs reference |",
         "|---|---|---|---|---|---|---|---|---|---|",

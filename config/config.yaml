@@ -19,7 +19,7 @@ crush:
   density: 2500.0          # kg/m^3, not given; a ceramic/mineral value. Quasi-static: sigma_p does not depend on it
   loading: spring          # determinate peak (pitfalls §1); the paper's imposed velocity is solver-dependent
   load_step: 2.0e-3        # Delta(F/d)/sigma_c per step: sigma_p converged to <0.5 % at this step (README, tests)
-  tol: 1.0e-6              # Quad norm; ~1 % on sigma_p (pitfalls §9); 1e-5 would be ~5 % low
+  tol: 1.0e-7              # Quad norm; <= 0.3 % on sigma_p (work-precision report); 1e-6 is 2-7 % low at n_v >= 200
   max_sweeps: 100000
   accel: nncg              # conjugate-gradient-accelerated NLGS: same tolerance, ~2x fewer sweeps (README, Speed)
   # Once sigma_F is 3 % below the peak after a break, cap the sweeps per step: sigma_p is settled
@@ -212,8 +212,8 @@ accuracy:
 # Speed report (`snakemake -c2 benchmarks` -> results/benchmarks.md, results/tables/benchmarks_cost.csv,
 # results/figures/cost_vs_nv.{png,pdf}); one crush per n_v (lambda = 0.8, mu_s = 0.3, seed 1).
 benchmarks:
-  nv: [50, 100, 200, 500, 1000, 2000]
+  nv: [50, 100, 200, 500, 1000]
   baseline_max_nv: 1000    # plain NLGS is run up to this n_v (it is the slow part)
-  reference_nv: [500, 1000]  # tol / 10 runs: the sigma_p error of the defaults
+  reference_nv: [200, 500]  # tol / 10 runs: the sigma_p error of the defaults
   kernel_nv: 1000
   kernel_sweeps: 2000
