@@ -1,10 +1,12 @@
 # Reduced run of the whole chain (every figure and table) in < 5 min on 2 cores:
 #   snakemake -c2 --configfile config/smoke.yaml
 # Overlays config/config.yaml (nested keys merge, lists replace). Tiny disks, a coarse load step
-# (0.01 sigma_c per step) and max_stress_ratio 6, so a disk that does not fail stops after ~600 steps.
+# (0.01 sigma_c per step), a looser tolerance (1e-6) and max_stress_ratio 6, so a disk that does not
+# fail stops after ~600 steps.
 # The numbers are NOT the paper's: this checks the machinery, not the physics.
 crush:
   load_step: 0.01
+  tol: 1.0e-6
   max_stress_ratio: 6.0
 stats:
   n_boot: 300
