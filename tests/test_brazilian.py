@@ -119,6 +119,17 @@ def test_post_peak_cap_leaves_the_peak_and_the_failure_unchanged(disk40):
     assert full.summary["post_peak_capped_steps"] == 0
 
 
+def test_post_peak_cap_rewinds_when_the_stress_recovers(disk40):
+    """A light platen makes σ_F dip and recover after a break: the capped steps are discarded and redone
+    uncapped, so σp is exactly the uncapped run's and the series has each step once."""
+    kw = dict(mu_s=0.3, tol=1e-6, platen_mass_ratio=0.01)
+    full = crush(disk40, CrushParams(**kw))
+    cap = crush(disk40, CrushParams(post_peak_sweeps=5, post_peak_drop=1e-3, **kw))
+    assert cap.summary["post_peak_rewinds"] >= 1
+    assert cap.summary["sigma_p"] == full.summary["sigma_p"]
+    assert cap.series.step.tolist() == list(range(len(cap.series)))
+
+
 def test_determinism(disk40):
     """Same inputs ⇒ bit-identical series (all columns but wall time) and summary."""
     p = CrushParams(mu_s=0.2, max_steps=150)
