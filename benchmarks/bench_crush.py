@@ -154,6 +154,58 @@ def markdown(table, kernel):
     return "\n".join(lines)
 
 
+def planned_crushes(config: dict) -> pd.DataFrame:
+    """Crushes of the paper figures in a workflow config: one row per crush (figure, n_v, mu_s).
+
+    Fig 9 gives d and d0: n_v = round(S / d0²) with S ≈ π d²/4."""
+    rows = []
+
+    def add(fig, nv, n, mu=None):
+        mu = config[fig].get("crush", {}).get("mu_s", config["crush"].get("mu_s")) if mu is None else mu
+        rows.extend([dict(figure=fig, n_v=int(nv), mu_s=float(mu))] * int(n))
+
+    add("fig4", config["fig4"]["n_v"], len(config["fig4"]["lam"]))
+    add("fig5", config["fig5"]["n_v"], config["fig5"]["samples"] * len(config["fig5"]["sigma_c"]))
+    for mu in config["fig6"]["mu_s"]:
+        add("fig6", config["fig6"]["n_v"], config["fig6"]["samples"], mu)
+    add("fig7", config["fig7"]["n_v"], config["fig7"]["samples"] * len(config["fig7"]["lam"]))
+    add("fig8", config["fig8"]["n_v"], 1)
+    c = config["fig9"]
+    for lam in c["const_d"]["lam"]:
+        for d0 in c["const_d"]["d0"]:
+            add("fig9", round(math.pi * c["const_d"]["d"] ** 2 / 4 / d0**2), c["samples"])
+    for lam in c["const_d0"]["lam"]:
+        for d in c["const_d0"]["d"]:
+            add("fig9", round(math.pi * d**2 / 4 / c["const_d0"]["d0"] ** 2), c["samples"])
+    return pd.DataFrame(rows)
+
+
+def full_run_estimate(table: pd.DataFrame, config: dict, cores: int = 2) -> str:
+    """Markdown: the full config's crushes priced with the fitted cost of the defaults (failed runs only)."""
+    d = table[(table.run == "default") & (table.status == "failed")]
+    if len(d) < 2:
+        return "Full-run estimate: needs at least two failed default runs.\n"
+    a, logc = np.polyfit(np.log(d.n_v.astype(float)), np.log(d.wall_time), 1)
+    plan = planned_crushes(config)
+    plan["cpu_s"] = np.exp(logc) * plan.n_v.astype(float) ** a
+    by = plan.groupby("figure").agg(crushes=("n_v", "size"), n_v_min=("n_v", "min"), n_v_max=("n_v", "max"), cpu_s=("cpu_s", "sum"))
+    total = float(plan.cpu_s.sum())
+    lines = [
+        "## The full config priced with this cost curve",
+        "",
+        f"Cost model fitted on the failed default runs above: wall ≈ {np.exp(logc):.3g} s × n_v^{a:.2f}. "
+        "Runs that do not fail (high μs in Fig 6) go on to max_stress_ratio and cost more, so this is a lower bound.",
+        "",
+        "| figure | crushes | n_v | CPU time (h) |",
+        "|---|---|---|---|",
+    ]
+    for fig, r in by.iterrows():
+        lines.append(f"| {fig} | {int(r.crushes)} | {int(r.n_v_min)}–{int(r.n_v_max)} | {r.cpu_s / 3600:.2f} |")
+    lines += ["", f"Total: {len(plan)} crushes, {total / 3600:.1f} CPU hours, i.e. about "
+              f"{total / 3600 / cores:.1f} h of wall time on {cores} cores (one crush per core).", ""]
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--nv", type=int, nargs="+", default=[50, 100, 200, 500, 1000])
@@ -162,6 +214,7 @@ def main(argv=None):
     ap.add_argument("--kernel-nv", type=int, default=1000)
     ap.add_argument("--kernel-sweeps", type=int, default=2000)
     ap.add_argument("--md", default=None, help="write the Markdown report here")
+    ap.add_argument("--config", default=None, help="workflow config (YAML) whose paper figures to price with the cost curve")
     ap.add_argument("--csv", default=None, help="write the cost table here")
     ap.add_argument("--fig", default=None, help="write the cost-vs-n_v plot to STEM.png and STEM.pdf")
     args = ap.parse_args(argv)
@@ -175,6 +228,11 @@ def main(argv=None):
     t0 = time.perf_counter()
     table = run(args.nv, args.baseline_max_nv, set(args.reference_nv), log=lambda m: print(m, flush=True))
     md = markdown(table, kernel)
+    if args.config:
+        import yaml
+
+        with open(args.config) as fh:
+            md += "\n" + full_run_estimate(table, yaml.safe_load(fh))
     print(md)
     if args.csv:
         _atomic(args.csv, lambda p: table.to_csv(p, index=False))

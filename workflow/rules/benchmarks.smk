@@ -1,6 +1,6 @@
 # Speed report: results/benchmarks.md (NLGS kernel ns per update; one crush vs n_v at the defaults
 # and for the plain-NLGS baseline, measured in the same job; cost exponent; sigma_p error of the
-# defaults). Not part of `all`: timings depend on the machine, so it runs only when asked for
+# defaults; the paper config priced with that cost curve). Not part of `all`: timings depend on the machine, so it runs only when asked for
 # (`snakemake -c2 benchmarks`). One job on purpose: the ratios need both runs on an idle core.
 
 
@@ -25,8 +25,11 @@ rule benchmarks:
         kernel_nv=config["benchmarks"]["kernel_nv"],
         kernel_sweeps=config["benchmarks"]["kernel_sweeps"],
         stem=subpath(output.png, strip_suffix=".png"),
+        # the paper config is priced, whatever config runs this rule (not an input: editing
+        # config.yaml must not rerun an hour of timings)
+        paper_config="config/config.yaml",
     shell:
         "python {input.crush} --nv {params.nv} --baseline-max-nv {params.baseline_max_nv} "
         "--reference-nv {params.reference_nv} --kernel-nv {params.kernel_nv} "
         "--kernel-sweeps {params.kernel_sweeps} --md {output.md} --csv {output.table} "
-        "--fig {params.stem} > {log} 2>&1"
+        "--fig {params.stem} --config {params.paper_config} > {log} 2>&1"
