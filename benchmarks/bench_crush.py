@@ -91,14 +91,14 @@ def plot(table, path_stem):
 
     fig, ax = plt.subplots(figsize=(4.5, 3.4))
     for label, marker in (("default", "o"), ("baseline", "s")):
-        t = table[table.run == label]
+        t = table[(table.run == label) & (table.status == "failed")]
         if len(t):
             a = fit_exponent(t.n_v, t.wall_time)
             ax.loglog(t.n_v, t.wall_time, marker + "-", label=f"{label} (slope {a:.2f})")
-    nv = np.array(sorted(table.n_v.unique()), float)
-    if len(nv) >= 2:
-        t0 = table[(table.run == "default")].wall_time.iloc[0]
-        ax.loglog(nv, t0 * (nv / nv[0]) ** 1.5, "k:", lw=0.8, label=r"$\propto n_v^{1.5}$ (goal)")
+    d = table[(table.run == "default") & (table.status == "failed")]
+    if len(d) >= 2:  # goal line through the first default point
+        nv = d.n_v.to_numpy(float)
+        ax.loglog(nv, d.wall_time.iloc[0] * (nv / nv[0]) ** 1.5, "k:", lw=0.8, label=r"$\propto n_v^{1.5}$ (goal)")
     ax.set_xlabel(r"$n_v$ (cells)")
     ax.set_ylabel("wall time of one crush (s)")
     ax.legend(fontsize=7, frameon=False)
@@ -143,11 +143,13 @@ def markdown(table, kernel):
             f"{row.sweeps_per_step:.0f} | {bw:.1f} | {bs:.0f} | {bw / row.wall_time:.2f} | "
             + (f"{100 * err:+.2f} %" if math.isfinite(err) else "–") + " |"
         )
-    a_d = fit_exponent(d.index, d.wall_time)
-    a_b = fit_exponent(b.index, b.wall_time) if len(b) else float("nan")
+    df, bf = d[d.status == "failed"], b[b.status == "failed"] if len(b) else b
+    a_d = fit_exponent(df.index, df.wall_time)
+    a_b = fit_exponent(bf.index, bf.wall_time) if len(bf) else float("nan")
     lines += [
         "",
-        f"Fitted cost exponent (wall ∝ n_v^a, least squares in log–log): default a = {a_d:.2f}, baseline a = {a_b:.2f} "
+        f"Fitted cost exponent (wall ∝ n_v^a, least squares in log–log over the runs that failed, "
+        f"n_v = {', '.join(str(v) for v in df.index)}): default a = {a_d:.2f}, baseline a = {a_b:.2f} "
         "(goal ≤ 1.5). Plot: cost_vs_nv.png.",
         "",
     ]
@@ -214,6 +216,7 @@ def main(argv=None):
     ap.add_argument("--kernel-nv", type=int, default=1000)
     ap.add_argument("--kernel-sweeps", type=int, default=2000)
     ap.add_argument("--md", default=None, help="write the Markdown report here")
+    ap.add_argument("--from-csv", default=None, help="re-report a cost table written by an earlier run (no crushes are run)")
     ap.add_argument("--config", default=None, help="workflow config (YAML) whose paper figures to price with the cost curve")
     ap.add_argument("--csv", default=None, help="write the cost table here")
     ap.add_argument("--fig", default=None, help="write the cost-vs-n_v plot to STEM.png and STEM.pdf")
@@ -226,7 +229,10 @@ def main(argv=None):
     print(f"NLGS kernel, n_v = {args.kernel_nv}: {kernel['ns_element']:.1f} ns per element update, "
           f"{kernel['ns_point']:.1f} ns per contact point", flush=True)
     t0 = time.perf_counter()
-    table = run(args.nv, args.baseline_max_nv, set(args.reference_nv), log=lambda m: print(m, flush=True))
+    if args.from_csv:
+        table = pd.read_csv(args.from_csv)
+    else:
+        table = run(args.nv, args.baseline_max_nv, set(args.reference_nv), log=lambda m: print(m, flush=True))
     md = markdown(table, kernel)
     if args.config:
         import yaml
@@ -240,9 +246,9 @@ def main(argv=None):
         plot(table, args.fig)
     if args.md:
         _atomic(args.md, lambda p: open(p, "w").write(md))
-    d = table[table.run == "default"]
+    d = table[(table.run == "default") & (table.status == "failed")]
     print(f"benchmarks done in {time.perf_counter() - t0:.0f} s: {len(table)} crushes, "
-          f"cost exponent {fit_exponent(d.n_v, d.wall_time):.2f}")
+          f"cost exponent {fit_exponent(d.n_v, d.wall_time):.2f} (failed runs)")
 
 
 if __name__ == "__main__":
