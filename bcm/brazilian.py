@@ -13,13 +13,15 @@ Loading (``loading``):
   ``platen_mass_ratio`` × disk mass, only its y motion free) is tied by a
   linear spring to a driver moving down at constant speed. The spring is the
   loading frame's compliance; it is an explicit physical parameter set by
-  ``spring_period`` (period of the platen mass on the spring, in time
-  steps). The driver speed is set so that, while the disk is rigid, the
+  ``spring_period`` (period of a body of the disk's mass on the spring, in
+  time steps — the disk's, not the platen's, mass, so that the platen mass is
+  a pure inertia and does not change the driver speed, nor with it the break
+  velocity). The driver speed is set so that, while the disk is rigid, the
   platen force grows by ``load_step`` × σc d per step. The peak is then the
   spring force at which the cells first form a mechanism, independent of the
-  solver's sweep cap once converged. Measured: at μs = 0 it moves < 1 % over
-  a decade of stiffness (period 20–63); at μs = 0.3 period 40 → 80 moves it
-  +0.09 % but period 20 lowers it by 9 % — keep the default or softer.
+  solver's sweep cap once converged. Measured at tol 1e-7 (work-precision
+  set): period 20 / 80 moves σp by −1.2 … +0.3 %; platen mass × 100 or
+  × 0.01 moves it by < 0.2 % (n_v = 40, μs = 0.3).
 * ``"velocity"``: the paper's plain mode — the top platen moves down by
   ``strain_step`` × d per step. With rigid cells the force is whatever the
   solver's finite iterations produce, so σp depends on tolerance, sweep cap
@@ -65,7 +67,7 @@ class CrushParams:
     loading: str = "spring"  # "spring" | "velocity"
     load_step: float = 2e-3  # spring: Δ(F/d)/σc per step while the disk is rigid
     strain_step: float = 2e-5  # velocity: platen displacement per step / d
-    spring_period: float = 40.0  # steps per oscillation period of the platen on the spring
+    spring_period: float = 40.0  # steps per oscillation period of a disk-mass body on the loading spring
     platen_mass_ratio: float = 1.0  # platen mass / disk mass
     dt: float | None = None  # s; default dt_factor · d0 · sqrt(density/σc)
     dt_factor: float = 0.01
@@ -149,7 +151,7 @@ def build(tess, params: CrushParams):
     m_disk = rho * S
     m_p = params.platen_mass_ratio * m_disk
     if params.loading == "spring":
-        k = m_p * (2.0 * math.pi / (params.spring_period * dt)) ** 2
+        k = m_disk * (2.0 * math.pi / (params.spring_period * dt)) ** 2
         v_d = params.load_step * params.sigma_c * d / (k * dt)
         top = Wall((0.0, ytop), (0.0, -1.0), params.platen_friction, Control("spring", dof="y", stiffness=k, driver_velocity=-v_d), mass=m_p)
     else:

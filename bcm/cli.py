@@ -75,7 +75,7 @@ _CRUSH_HELP = {
                  "in units of sigma_c (dimensionless, in (0, 0.5])",
     "strain_step": "velocity loading: platen displacement per step over d "
                    "(dimensionless, in (0, 0.01])",
-    "spring_period": "period of the platen mass on the loading spring, in time steps (>= 2)",
+    "spring_period": "period of a body of the disk's mass on the loading spring, in time steps (>= 2)",
     "platen_mass_ratio": "mass of the top platen over the disk mass (dimensionless)",
     "dt": "time step, s; 'auto' = dt_factor * d0 * sqrt(density / sigma_c)",
     "dt_factor": "automatic time step in units of d0 * sqrt(density / sigma_c) "
