@@ -1,0 +1,147 @@
+"""Probe: how many iterations a Krylov solve of one step needs, against NLGS sweeps.
+
+A lead for a faster solver (issue 5), not a production path. Loads an n_v disk
+(λ = 0.8, μs = 0.3, seed 1, defaults) for ``--steps`` steps, sets up the next
+step exactly as :meth:`bcm.simulation.Simulation.step` does, and solves it
+
+* with NLGS (plain and NNCG) from the warm start at several tolerances, and
+* with conjugate gradients on the linear system of the rows that are not at
+  a limit in a tightly converged reference (the active set frozen: rows at
+  the tensile limit or on the friction cone keep the reference impulse),
+  from the same warm start.
+
+For each it prints the iterations needed to bring the largest relative
+velocity of the free rows, max |u_A| (m/s), below a set of thresholds, and the
+relative error of the top platen's impulse. Freezing the active set is what an
+active-set method would have to find; the probe measures the linear part only.
+
+    python benchmarks/probe_krylov.py [--nv 500] [--steps 600]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import cg
+
+from bcm import contacts as ct
+from bcm.brazilian import CrushParams, build
+from bcm.simulation import apply_all, free_velocity, gap_terms
+from bcm.solver import interleaved_order, nlgs, side_inverse
+from bcm.tessellation import generate
+
+THRESHOLDS = (1.5e-5, 3.5e-6, 1.5e-7, 1.5e-8, 1e-10)
+
+
+def set_up_step(sim):
+    """Everything Simulation.step does before NLGS; returns the warm-start impulses."""
+    s = sim.s
+    h, th = s.dt, s.theta
+    pos_m = sim.pos + (1 - th) * h * sim.vel[:, :2]
+    ang_m = sim.ang + (1 - th) * h * sim.vel[:, 2]
+    sim._build(pos_m, ang_m)
+    ne = sim.ne
+    free_velocity(sim.vel, sim.inv_m0, sim.imposed, sim.v_imposed, sim.f_ext, sim.has_force, h, th, sim.t,
+                  sim.sp_body, sim.sp_dof, sim.sp_k, sim.sp_x0, sim.sp_v, sim.pos, sim.ang, sim.vfree, sim.inv_m)
+    ct.delassus(ne, sim.ea, sim.eb, sim.npts, sim.J, sim.inv_m, sim.W)
+    side_inverse(ne, sim.npts, sim.W, sim.Wi)
+    gap_terms(ne, sim.npts, sim.gap, sim.bond_of, 1e-3 * s.alert, h, th, sim.gv)
+    ct.warm_start(ne, sim.key, sim.r, sim.r_base, sim.prev_key, sim.prev_r, sim.prev_dr, sim.bond_of, sim.bond_r,
+                  sim.bond_dr, s.extrapolate)
+    interleaved_order(ne, sim.ea, sim.eb, sim.nb, sim.order)
+    return sim.r[:ne].copy()
+
+
+def run_nlgs(sim, r0, tol, accel, max_sweeps=2_000_000):
+    ne = sim.ne
+    r = r0.copy()
+    vel = sim.vfree.copy()
+    apply_all(ne, sim.ea, sim.eb, sim.J, r, vel, sim.inv_m)
+    sweeps = nlgs(ne, sim.order, sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu, r, vel,
+                  sim.inv_m, tol, max_sweeps, 10, False, sim.s.vscale, 1.0, accel)[0]
+    return r, sweeps
+
+
+def row_system(sim):
+    """Rows (element, unknown), H (rows × 3 bodies) and W = H M⁻¹ Hᵀ of the current elements."""
+    rows = [(e, k) for e in range(sim.ne) for k in ((0, 1, 2) if sim.npts[e] == 2 else (0, 2))]
+    I, C, V = [], [], []
+    for i, (e, k) in enumerate(rows):
+        jx, jy, ja, jb = sim.J[e, k]
+        a, b = sim.ea[e], sim.eb[e]
+        I += [i] * 6
+        C += [3 * b, 3 * b + 1, 3 * b + 2, 3 * a, 3 * a + 1, 3 * a + 2]
+        V += [jx, jy, jb, -jx, -jy, -ja]
+    H = sp.csr_matrix((V, (I, C)), shape=(len(rows), 3 * sim.nb))
+    W = (H @ sp.diags(sim.inv_m.reshape(-1)) @ H.T).tocsr()
+    return rows, H, W
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--nv", type=int, default=500)
+    ap.add_argument("--steps", type=int, default=600, help="load steps before the probed one (>= 1)")
+    args = ap.parse_args(argv)
+    if args.nv < 2 or args.steps < 1:
+        ap.error(f"--nv must be >= 2 and --steps >= 1, got {args.nv}, {args.steps}")
+    tess = generate(0.01, n_v=args.nv, lam=0.8, seed=1)
+    scene, _ = build(tess, CrushParams(mu_s=0.3))
+    sim = scene.compile()
+    for _ in range(args.steps):
+        sim.step()
+    r0 = set_up_step(sim)
+    rows, H, W = row_system(sim)
+    pick = lambda r: np.array([r[e, k] for e, k in rows])  # noqa: E731
+    gv = np.array([sim.gv[e, k] if k < 2 else 0.0 for e, k in rows])
+    u_free = H @ sim.vfree.reshape(-1) + gv
+    top = sim.walls[1]
+    top_rows = np.array([sim.ea[e] == top and k < 2 for e, k in rows])
+
+    r_ref, sw_ref = run_nlgs(sim, r0, 1e-11, 1)
+    x_ref = pick(r_ref)
+    fixed = np.zeros(len(rows), dtype=bool)
+    for i, (e, k) in enumerate(rows):
+        c = sim.coh[e]
+        if k < 2:
+            fixed[i] = r_ref[e, k] + c <= 1e-9 * (abs(r_ref[e, k]) + c + 1e-300)
+        else:
+            nn = r_ref[e, 0] + (r_ref[e, 1] if sim.npts[e] == 2 else 0.0) + sim.npts[e] * c
+            fixed[i] = abs(r_ref[e, 2]) >= sim.mu[e] * nn * (1 - 1e-9)
+    free = ~fixed
+    f_ref = x_ref[top_rows].sum()
+    print(f"n_v = {args.nv}, step {args.steps + 1}: {sim.ne} elements, {len(rows)} unknowns, {fixed.sum()} at a limit; "
+          f"reference: NNCG to tol 1e-11, {sw_ref} sweeps, max |u_A| = {np.abs((u_free + W @ x_ref)[free]).max():.1e} m/s")
+
+    def report(label, x, its):
+        print(f"  {label:26s}: {its:6d} iterations, max |u_A| = {np.abs((u_free + W @ x)[free]).max():.2e}, "
+              f"platen impulse error {x[top_rows].sum() / f_ref - 1:+.1e}")
+
+    for tol in (1e-6, 1e-7, 1e-8):
+        for accel, name in ((0, "plain NLGS"), (1, "NNCG")):
+            r, sw = run_nlgs(sim, r0, tol, accel)
+            report(f"{name}, tol {tol:g}", pick(r), sw)
+
+    x0 = pick(r0)
+    W_ff = W[free][:, free]
+    b = -(u_free[free] + W[free][:, fixed] @ x_ref[fixed])
+    hist = []
+
+    def track(xk):
+        x = x0.copy()
+        x[free] = xk
+        x[fixed] = x_ref[fixed]
+        hist.append((np.abs((u_free + W @ x)[free]).max(), x))
+
+    cg(W_ff, b, x0=x0[free], rtol=1e-14, maxiter=20 * len(rows), callback=track)
+    for thr in THRESHOLDS:
+        hit = next((i for i, (u, _) in enumerate(hist) if u < thr), None)
+        if hit is None:
+            print(f"  CG, frozen active set     : max |u_A| < {thr:.1e} not reached in {len(hist)} iterations")
+        else:
+            report(f"CG, frozen set, < {thr:.1e}", hist[hit][1], hit + 1)
+
+
+if __name__ == "__main__":
+    main()
