@@ -308,11 +308,10 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
         else:
             f_spring = np.nan
         if capped_from is not None and F / d >= (1.0 - params.post_peak_drop) * st.peak:
-            # the stress recovers: redo the capped steps uncapped
+            # the stress recovers: back to the checkpoint (taken before the cap), on uncapped
             sim, st = capped_from
             capped_from = None
             cap_allowed = False
-            sim.s.max_sweeps = params.max_sweeps
             rewinds += 1
             continue
         row = dict(
