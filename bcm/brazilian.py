@@ -42,10 +42,10 @@ Stresses (compression positive, Pa), all recorded every step:
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
 import time
-import copy
 from dataclasses import asdict, dataclass, field, fields, replace
 
 import numpy as np
@@ -76,8 +76,8 @@ class CrushParams:
     norm: str = "quad"
     relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
     order: str = "interleaved"  # NLGS contact order: "interleaved" | "sorted"
-    # "nncg" (default): conjugate-gradient acceleration of the NLGS sweeps, 1.6-2.4x
-    # fewer sweeps at the same tolerance (README, Speed); "none": plain NLGS, the paper's.
+    # "nncg" (default): conjugate-gradient acceleration of the NLGS sweeps, 1.7-2.8x fewer
+    # sweeps and 1.6-2.2x less wall time at the same tolerance (README, Speed); "none": plain NLGS, the paper's.
     accel: str = "nncg"
     max_sweeps: int = 400000  # the break-up steps need up to ~1.5e5 sweeps at n_v = 200
     check_every: int = 10

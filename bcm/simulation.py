@@ -239,9 +239,11 @@ class Simulation:
         isw = self.is_wall[self.ea[nbe:ne]]
         self.mu[nbe:ne] = np.where(isw, self.wall_mu[self.ea[nbe:ne]], self.mu_s)
 
-    def step(self) -> StepInfo:
+    def prepare_step(self):
+        """Everything a step does before NLGS: contacts at the predicted
+        configuration, free velocities, W and its packed inverses, gap terms,
+        warm start and contact order. Returns the predicted (pos, ang)."""
         s = self.s
-        t0 = time.perf_counter()
         h, th = s.dt, s.theta
         pos_m = self.pos + (1.0 - th) * h * self.vel[:, :2]
         ang_m = self.ang + (1.0 - th) * h * self.vel[:, 2]
@@ -262,6 +264,14 @@ class Simulation:
             interleaved_order(ne, self.ea, self.eb, self.nb, self.order)
         else:
             self.order[:ne] = np.arange(ne)
+        return pos_m, ang_m
+
+    def step(self) -> StepInfo:
+        s = self.s
+        t0 = time.perf_counter()
+        h, th = s.dt, s.theta
+        pos_m, ang_m = self.prepare_step()
+        ne = self.ne
         v_old = self.vel.copy()
         vel = self.vfree.copy()
         apply_all(ne, self.ea, self.eb, self.J, self.r, vel, self.inv_m)

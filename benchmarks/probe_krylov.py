@@ -2,7 +2,7 @@
 
 A lead for a faster solver (issue 5), not a production path. Loads an n_v disk
 (λ = 0.8, μs = 0.3, seed 1, defaults) for ``--steps`` steps, sets up the next
-step exactly as :meth:`bcm.simulation.Simulation.step` does, and solves it
+step with :meth:`bcm.simulation.Simulation.prepare_step` (what ``step`` runs before NLGS), and solves it
 
 * with NLGS (plain and NNCG) from the warm start at several tolerances, and
 * with conjugate gradients on the linear system of the rows that are not at
@@ -26,32 +26,12 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import cg
 
-from bcm import contacts as ct
 from bcm.brazilian import CrushParams, build
-from bcm.simulation import apply_all, free_velocity, gap_terms
-from bcm.solver import interleaved_order, nlgs, side_inverse
+from bcm.simulation import apply_all
+from bcm.solver import nlgs
 from bcm.tessellation import generate
 
 THRESHOLDS = (1.5e-5, 3.5e-6, 1.5e-7, 1.5e-8, 1e-10)
-
-
-def set_up_step(sim):
-    """Everything Simulation.step does before NLGS; returns the warm-start impulses."""
-    s = sim.s
-    h, th = s.dt, s.theta
-    pos_m = sim.pos + (1 - th) * h * sim.vel[:, :2]
-    ang_m = sim.ang + (1 - th) * h * sim.vel[:, 2]
-    sim._build(pos_m, ang_m)
-    ne = sim.ne
-    free_velocity(sim.vel, sim.inv_m0, sim.imposed, sim.v_imposed, sim.f_ext, sim.has_force, h, th, sim.t,
-                  sim.sp_body, sim.sp_dof, sim.sp_k, sim.sp_x0, sim.sp_v, sim.pos, sim.ang, sim.vfree, sim.inv_m)
-    ct.delassus(ne, sim.ea, sim.eb, sim.npts, sim.J, sim.inv_m, sim.W)
-    side_inverse(ne, sim.npts, sim.W, sim.Wi)
-    gap_terms(ne, sim.npts, sim.gap, sim.bond_of, 1e-3 * s.alert, h, th, sim.gv)
-    ct.warm_start(ne, sim.key, sim.r, sim.r_base, sim.prev_key, sim.prev_r, sim.prev_dr, sim.bond_of, sim.bond_r,
-                  sim.bond_dr, s.extrapolate)
-    interleaved_order(ne, sim.ea, sim.eb, sim.nb, sim.order)
-    return sim.r[:ne].copy()
 
 
 def run_nlgs(sim, r0, tol, accel, max_sweeps=2_000_000):
@@ -91,7 +71,8 @@ def main(argv=None):
     sim = scene.compile()
     for _ in range(args.steps):
         sim.step()
-    r0 = set_up_step(sim)
+    sim.prepare_step()  # the next step, set up exactly as Simulation.step does
+    r0 = sim.r[: sim.ne].copy()
     rows, H, W = row_system(sim)
     pick = lambda r: np.array([r[e, k] for e, k in rows])  # noqa: E731
     gv = np.array([sim.gv[e, k] if k < 2 else 0.0 for e, k in rows])
