@@ -84,14 +84,15 @@ class CrushParams:
     strict: bool = False
     alert_factor: float = 0.05  # alert distance / d0
     stop_fraction: float = 0.5  # stop once σ_F < stop_fraction · peak and the bond graph split
-    # Past the peak: once σ_F has fallen post_peak_drop below the peak after a
-    # break, cap NLGS at post_peak_sweeps per step (None: never). The peak is
-    # settled by then; the capped steps only carry the run to the failure test.
-    # Should σ_F climb back to (1 - post_peak_drop) · peak, the run rewinds to
-    # where the cap began and goes on uncapped, so a later peak is never
-    # computed on a capped history.
+    # Past the peak: once a bond has broken and σ_F is post_peak_drop below the
+    # running peak (0: below it at all), cap NLGS at post_peak_sweeps per step
+    # (None: never). The capped steps only carry the run to the failure test:
+    # should σ_F climb back to (1 - post_peak_drop) · peak, the run rewinds to
+    # where the cap began and goes on uncapped (re-arming the cap only past a new
+    # peak), so no capped step is ever the peak. benchmarks/bench_post_peak.py
+    # measures how often a capped run misses a later peak (σp changes).
     post_peak_sweeps: int | None = None
-    post_peak_drop: float = 0.03
+    post_peak_drop: float = 0.0
     full_curve: bool = False  # run to max_strain instead of stopping after failure
     max_strain: float = 0.05  # end of a full curve (and of any velocity-mode run)
     max_stress_ratio: float = 30.0  # spring mode: give up when the spring force exceeds this × σc d
@@ -117,7 +118,7 @@ class CrushParams:
         _finite_number("max_stress_ratio", self.max_stress_ratio, lo=0.0, lo_open=True)
         _require(self.post_peak_sweeps is None or (isinstance(self.post_peak_sweeps, (int, np.integer)) and self.post_peak_sweeps >= 1),
                  f"post_peak_sweeps must be null or an integer >= 1, got {self.post_peak_sweeps!r}")
-        _finite_number("post_peak_drop", self.post_peak_drop, lo=0.0, hi=1.0, lo_open=True)
+        _finite_number("post_peak_drop", self.post_peak_drop, lo=0.0, hi=0.5)
         _require(isinstance(self.max_steps, (int, np.integer)) and self.max_steps >= 1, f"max_steps must be an integer >= 1, got {self.max_steps!r}")
         SolverSettings(
             dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every, relax=self.relax,
@@ -291,6 +292,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     bar = _Progress(progress)
     capped_from = None  # (checkpoint of sim and run state) while the post-peak cap is on
     cap_allowed = params.post_peak_sweeps is not None
+    rearm_above = -np.inf  # after a rewind the cap waits for a new peak above this
     rewinds = 0
     while len(st.rows) < params.max_steps:
         y_before = float(sim.pos[top, 1])
@@ -311,7 +313,8 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
             # the stress recovers: back to the checkpoint (taken before the cap), on uncapped
             sim, st = capped_from
             capped_from = None
-            cap_allowed = False
+            # the uncapped rerun repeats the same steps; re-arm only past a new peak (no loop)
+            rearm_above = st.peak
             rewinds += 1
             continue
         row = dict(
@@ -345,7 +348,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
         if params.loading == "spring" and f_spring / d > params.max_stress_ratio * sc:
             status = "no_failure"
             break
-        if (cap_allowed and capped_from is None and row["broken"] > 0
+        if (cap_allowed and capped_from is None and row["broken"] > 0 and st.peak > rearm_above
                 and F / d < (1.0 - params.post_peak_drop) * st.peak):
             capped_from = (copy.deepcopy(sim), st.copy())
             sim.s.max_sweeps = min(params.post_peak_sweeps, params.max_sweeps)

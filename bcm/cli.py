@@ -89,11 +89,11 @@ _CRUSH_HELP = {
     "accel": "'nncg': conjugate-gradient acceleration of the NLGS sweeps (same laws, fewer sweeps); "
              "'none': plain NLGS (the paper's method)",
     "order": "NLGS contact order: 'interleaved' (consecutive updates share no body) or 'sorted'",
-    "post_peak_sweeps": "once sigma_F is --post-peak-drop below the peak after a break, cap NLGS at "
-                        "this many sweeps per step (the peak is settled; a recovery rewinds and redoes "
-                        "the capped steps uncapped); 'auto' = never cap",
-    "post_peak_drop": "relative drop below the peak that starts the post-peak cap "
-                      "(dimensionless, in (0, 1])",
+    "post_peak_sweeps": "once a bond has broken and sigma_F is --post-peak-drop below the peak, cap NLGS at "
+                        "this many sweeps per step (a recovery to the peak rewinds and redoes the capped steps "
+                        "uncapped, so the peak is never computed capped); 'auto' = never cap",
+    "post_peak_drop": "relative drop below the peak that starts the post-peak cap, and the margin below the "
+                      "peak at which a capped run rewinds (dimensionless, in [0, 0.5]; 0 = any drop)",
     "check_every": "NLGS sweeps between convergence checks",
     "strict": "a non-converged step is an error (exit code 1) instead of being counted",
     "alert_factor": "contact alert distance over d0 (dimensionless)",

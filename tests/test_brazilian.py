@@ -116,6 +116,11 @@ def test_post_peak_cap_leaves_the_peak_and_the_failure_unchanged(disk40):
     assert cap.summary["post_peak_capped_steps"] >= 1
     capped = cap.series[cap.series.capped]
     assert (capped.sweeps <= 50).all() and (capped.step > pk).all()
+    # default post_peak_drop = 0: the cap starts right after the first step that is below the running
+    # peak once a bond has broken, and stays on to the end (no recovery here)
+    se = cap.series
+    trigger = se[(se.broken > 0) & (se.sigma_F < se.sigma_F.cummax())].step.min()
+    assert capped.step.tolist() == list(range(trigger + 1, int(se.step.max()) + 1))
     assert full.summary["post_peak_capped_steps"] == 0
 
 

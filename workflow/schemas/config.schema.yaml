@@ -65,7 +65,7 @@ $defs:
       max_stress_ratio: {$ref: "#/$defs/pos"}
       max_steps: {type: integer, minimum: 1}
       post_peak_sweeps: {oneOf: [{type: "null"}, {type: integer, minimum: 1}]}
-      post_peak_drop: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      post_peak_drop: {type: number, minimum: 0, maximum: 0.5}
 properties:
   benchmarks:
     type: object

@@ -1,0 +1,73 @@
+"""The post-peak sweep cap: does it leave σp unchanged, and what does it save?
+
+For each disk of a small matrix (n_v, λ, μs, seed) one crush runs without the
+cap (``post_peak_sweeps=None``) and one with it for each ``--drops`` value
+(the cap starts once a bond has broken and σ_F is that fraction below the
+running peak; ``0`` = as soon as it is below the peak at all). Every row up to
+the cap is bit-identical by construction, and a capped row never becomes the
+peak (the run rewinds instead), so σp can differ only if the uncapped run
+finds a later, higher peak that the capped one misses. The script prints, per
+disk, σp/σc of each run, their relative difference, the wall times and the
+rewinds, then a one-line summary: how many σp differ, and the total wall time
+of each setting as a ratio to the uncapped one (same run, same machine).
+
+    python benchmarks/bench_post_peak.py [--nv 50 100] [--lam 0 0.8] [--mu 0 0.3 1]
+        [--seeds 1 2] [--drops 0 0.03] [--sweeps 2000] [--csv FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+
+import pandas as pd
+
+from bcm.brazilian import CrushParams, crush
+from bcm.tessellation import generate
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--nv", type=int, nargs="+", default=[50, 100])
+    ap.add_argument("--lam", type=float, nargs="+", default=[0.0, 0.8])
+    ap.add_argument("--mu", type=float, nargs="+", default=[0.0, 0.3, 1.0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--drops", type=float, nargs="+", default=[0.0, 0.03])
+    ap.add_argument("--sweeps", type=int, default=2000, help="post_peak_sweeps of the capped runs")
+    ap.add_argument("--max-stress-ratio", type=float, default=15.0)
+    ap.add_argument("--csv", help="write the per-disk table here")
+    args = ap.parse_args(argv)
+    rows = []
+    for nv, lam, mu, seed in itertools.product(args.nv, args.lam, args.mu, args.seeds):
+        tess = generate(0.01, n_v=nv, lam=lam, seed=seed)
+        settings = [("uncapped", dict(post_peak_sweeps=None))]
+        settings += [(f"drop={dr:g}", dict(post_peak_sweeps=args.sweeps, post_peak_drop=dr)) for dr in args.drops]
+        ref = None
+        for label, kw in settings:
+            t = time.perf_counter()
+            res = crush(tess, CrushParams(mu_s=mu, max_stress_ratio=args.max_stress_ratio, **kw))
+            wall = time.perf_counter() - t
+            s = res.summary
+            sp = s["sigma_p_over_sigma_c"]
+            ref = sp if ref is None else ref
+            rows.append(dict(n_v=nv, lam=lam, mu_s=mu, seed=seed, setting=label, status=s["status"], sigma_p_over_sigma_c=sp,
+                             rel_diff=sp / ref - 1.0, wall_time=wall, steps=s["n_steps"], capped_steps=s["post_peak_capped_steps"],
+                             rewinds=s["post_peak_rewinds"], broken_at_peak=s["broken_bonds_at_peak"]))
+            r = rows[-1]
+            print(f"n_v={nv:4d} lam={lam:.1f} mu_s={mu:.1f} seed={seed}  {label:9s} {r['status']:10s} "
+                  f"sigma_p/sigma_c={sp:.5f} ({r['rel_diff']:+.1e})  {wall:7.1f} s  capped {r['capped_steps']:3d}  "
+                  f"rewinds {r['rewinds']}  broken at peak {r['broken_at_peak']}", flush=True)
+    df = pd.DataFrame(rows)
+    if args.csv:
+        df.to_csv(args.csv, index=False)
+    base = df[df.setting == "uncapped"].wall_time.sum()
+    parts = []
+    for label, g in df[df.setting != "uncapped"].groupby("setting", sort=False):
+        parts.append(f"{label}: {int((g.rel_diff != 0).sum())}/{len(g)} sigma_p differ (max |diff| {g.rel_diff.abs().max():.1e}), "
+                     f"wall {g.wall_time.sum() / base:.2f}x uncapped, {int(g.rewinds.sum())} rewinds")
+    print(f"summary over {len(df[df.setting == 'uncapped'])} disks (uncapped wall {base:.0f} s): " + "; ".join(parts))
+
+
+if __name__ == "__main__":
+    main()
