@@ -9,7 +9,8 @@ peak (the run rewinds instead), so σp can differ only if the uncapped run
 finds a later, higher peak that the capped one misses. The script prints, per
 disk, σp/σc of each run, their relative difference, the wall times and the
 rewinds, then a one-line summary: how many σp differ, and the total wall time
-of each setting as a ratio to the uncapped one (same run, same machine).
+and total NLGS sweeps of each setting as ratios to the uncapped one (same run,
+same machine; the sweep count is deterministic, the wall time is not).
 
     python benchmarks/bench_post_peak.py [--nv 50 100] [--lam 0 0.8] [--mu 0 0.3 1]
         [--seeds 1 2] [--drops 0 0.03] [--sweeps 2000] [--csv FILE]
@@ -38,6 +39,8 @@ def main(argv=None):
     ap.add_argument("--max-stress-ratio", type=float, default=15.0)
     ap.add_argument("--csv", help="write the per-disk table here")
     args = ap.parse_args(argv)
+    # load the compiled kernels once, so the first timed crush does not pay for it
+    crush(generate(0.01, n_v=10, lam=0.8, seed=1), CrushParams(max_steps=5))
     rows = []
     for nv, lam, mu, seed in itertools.product(args.nv, args.lam, args.mu, args.seeds):
         tess = generate(0.01, n_v=nv, lam=lam, seed=seed)
@@ -52,21 +55,23 @@ def main(argv=None):
             sp = s["sigma_p_over_sigma_c"]
             ref = sp if ref is None else ref
             rows.append(dict(n_v=nv, lam=lam, mu_s=mu, seed=seed, setting=label, status=s["status"], sigma_p_over_sigma_c=sp,
-                             rel_diff=sp / ref - 1.0, wall_time=wall, steps=s["n_steps"], capped_steps=s["post_peak_capped_steps"],
+                             rel_diff=sp / ref - 1.0, wall_time=wall, steps=s["n_steps"], total_sweeps=s["total_sweeps"], capped_steps=s["post_peak_capped_steps"],
                              rewinds=s["post_peak_rewinds"], broken_at_peak=s["broken_bonds_at_peak"]))
             r = rows[-1]
             print(f"n_v={nv:4d} lam={lam:.1f} mu_s={mu:.1f} seed={seed}  {label:9s} {r['status']:10s} "
-                  f"sigma_p/sigma_c={sp:.5f} ({r['rel_diff']:+.1e})  {wall:7.1f} s  capped {r['capped_steps']:3d}  "
+                  f"sigma_p/sigma_c={sp:.5f} ({r['rel_diff']:+.1e})  {wall:7.1f} s  {r['total_sweeps']:9d} sweeps  capped {r['capped_steps']:3d}  "
                   f"rewinds {r['rewinds']}  broken at peak {r['broken_at_peak']}", flush=True)
     df = pd.DataFrame(rows)
     if args.csv:
         df.to_csv(args.csv, index=False)
-    base = df[df.setting == "uncapped"].wall_time.sum()
+    unc = df[df.setting == "uncapped"]
+    base, base_sw = unc.wall_time.sum(), unc.total_sweeps.sum()
     parts = []
     for label, g in df[df.setting != "uncapped"].groupby("setting", sort=False):
         parts.append(f"{label}: {int((g.rel_diff != 0).sum())}/{len(g)} sigma_p differ (max |diff| {g.rel_diff.abs().max():.1e}), "
-                     f"wall {g.wall_time.sum() / base:.2f}x uncapped, {int(g.rewinds.sum())} rewinds")
-    print(f"summary over {len(df[df.setting == 'uncapped'])} disks (uncapped wall {base:.0f} s): " + "; ".join(parts))
+                     f"sweeps {g.total_sweeps.sum() / base_sw:.3f}x and wall {g.wall_time.sum() / base:.2f}x uncapped, "
+                     f"{int(g.rewinds.sum())} rewinds")
+    print(f"summary over {len(unc)} disks (uncapped: {base:.0f} s, {base_sw} sweeps): " + "; ".join(parts))
 
 
 if __name__ == "__main__":
