@@ -179,8 +179,9 @@ def apply_impulse(J, e, a, b, dr0, dr1, dr2, vel, inv_m):
 
 
 @njit(cache=True)
-def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax):
-    """One NLGS sweep in place; returns (Σ (W_ii Δr_i)², Σ (W_ii r_i)²)."""
+def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, measure=True):
+    """One NLGS sweep in place; returns (Σ (W_ii Δr_i)², Σ (W_ii r_i)²), or (0, 0)
+    without ``measure`` (the sweeps between convergence checks skip the sums)."""
     dv2 = 0.0
     wr2 = 0.0
     for oi in range(ne):
@@ -204,8 +205,9 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax)
             r[e, 0] = n0
             r[e, 2] = n2
             apply_impulse(J, e, a, b, d0, 0.0, d2, vel, inv_m)
-            dv2 += (W[e, 0, 0] * d0) ** 2 + (W[e, 2, 2] * d2) ** 2
-            wr2 += (W[e, 0, 0] * n0) ** 2 + (W[e, 2, 2] * n2) ** 2
+            if measure:
+                dv2 += (W[e, 0, 0] * d0) ** 2 + (W[e, 2, 2] * d2) ** 2
+                wr2 += (W[e, 0, 0] * n0) ** 2 + (W[e, 2, 2] * n2) ** 2
         else:
             r0 = r[e, 0]
             r1 = r[e, 1]
@@ -245,11 +247,12 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax)
             r[e, 1] = n1
             r[e, 2] = n2
             apply_impulse(J, e, a, b, d0, d1, d2, vel, inv_m)
-            g0 = Wi[e, 7]
-            g1 = Wi[e, 8]
-            g2 = Wi[e, 9]
-            dv2 += (g0 * d0) ** 2 + (g1 * d1) ** 2 + (g2 * d2) ** 2
-            wr2 += (g0 * n0) ** 2 + (g1 * n1) ** 2 + (g2 * n2) ** 2
+            if measure:
+                g0 = Wi[e, 7]
+                g1 = Wi[e, 8]
+                g2 = Wi[e, 9]
+                dv2 += (g0 * d0) ** 2 + (g1 * d1) ** 2 + (g2 * d2) ** 2
+                wr2 += (g0 * n0) ** 2 + (g1 * n1) ** 2 + (g2 * n2) ** 2
     return dv2, wr2
 
 
@@ -292,10 +295,15 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     vp = np.zeros((nba, 3))
     g2_prev = 0.0
     for sweep in range(1, max_sweeps + 1):
-        if accel:
+        # Only the sweeps that end a window of check_every are measured (and, with NNCG,
+        # extrapolated from); "bound" needs the change of every sweep for its rate estimate.
+        check = sweep % check_every == 0 or sweep == max_sweeps
+        if accel and check:
             r_before[:ne] = r[:ne]
             vel_before[:] = vel
-        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax)
+        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, check or bound)
+        if not (check or bound):
+            continue
         if not np.isfinite(dv2):
             for e in range(ne):
                 for k in range(3):
