@@ -40,6 +40,11 @@ from numba import njit
 
 EPS_REL = 1e-10
 ROUNDOFF = 1e-13  # Q below this is round-off: the iterate is a fixed point
+# NNCG extrapolates after every NNCG_PERIOD-th sweep. Measured on single steps of the
+# n_v = 200 and 500 crushes (tol 1e-7, 16 states from the linear phase to the peak): period 2
+# needs 1.3-2.4x fewer sweeps than 10 (the convergence-check window it used to share) and
+# is never worse than 1 or 3; period 1 (the textbook NNCG) is up to 1.7x worse near the peak.
+NNCG_PERIOD = 2
 
 
 @njit(cache=True)
@@ -268,9 +273,10 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     admissible set (shifted cone).
 
     ``accel = 1`` wraps the sweeps in the nonsmooth nonlinear conjugate
-    gradient (NNCG) of Silcowitz, Niebe & Erleben (2010): with g_k the change
-    made by sweep k, r ← r + β p, p ← g_k + β p, β = |g_k|²/|g_{k-1}|²
-    (W-diagonal weights; restart p = g_k when β > 1). The convergence test is
+    gradient (NNCG) of Silcowitz, Niebe & Erleben (2010): after every
+    ``NNCG_PERIOD``-th sweep, with g_k the change made by that sweep,
+    r ← r + β p, p ← g_k + β p, β = |g_k|²/|g_{k-1}|² (W-diagonal weights;
+    restart p = g_k when β > 1). The convergence test is
     made on the plain sweep's change, before any extrapolation, so the
     returned r is always the projected output of a sweep.
 
@@ -295,44 +301,43 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     vp = np.zeros((nba, 3))
     g2_prev = 0.0
     for sweep in range(1, max_sweeps + 1):
-        # Only the sweeps that end a window of check_every are measured (and, with NNCG,
-        # extrapolated from); "bound" needs the change of every sweep for its rate estimate.
+        # Only the sweeps that end a window of check_every are measured, and with NNCG
+        # every NNCG_PERIOD-th ("bound" needs the change of every sweep for its rate estimate).
         check = sweep % check_every == 0 or sweep == max_sweeps
-        if accel and check:
+        extrap = accel and sweep % NNCG_PERIOD == 0
+        if extrap:
             r_before[:ne] = r[:ne]
             vel_before[:] = vel
-        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, check or bound)
-        if not (check or bound):
-            continue
-        if not np.isfinite(dv2):
-            for e in range(ne):
-                for k in range(3):
-                    if not np.isfinite(r[e, k]):
-                        return sweep, np.nan, np.nan, False, e
-            return sweep, np.nan, np.nan, False, 0
-        Q = np.sqrt(dv2 / max(wr2, floor2)) if dv2 > 0.0 else 0.0
-        hist[(sweep - 1) % m2] = Q
-        if Q <= ROUNDOFF:
-            # the sweep changed nothing above round-off: a fixed point
-            return sweep, Q, Q, True, -1
-        if sweep % check_every != 0 and sweep != max_sweeps:
-            continue
-        if bound:
-            if sweep >= m2:
-                old_max = 0.0
-                new_max = 0.0
-                for j in range(check_every):
-                    old_max = max(old_max, hist[(sweep + j) % m2])
-                    new_max = max(new_max, hist[(sweep + check_every + j) % m2])
-                rho = (new_max / old_max) ** (1.0 / check_every) if old_max > 0.0 else 1.0
-                err = new_max / (1.0 - rho) if rho < 1.0 else np.inf
-            else:
-                err = np.inf
-        else:
-            err = Q
-        if err <= tol:
-            return sweep, Q, err, True, -1
-        if accel:
+        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, check or bound or extrap)
+        if check or bound:
+            if not np.isfinite(dv2):
+                for e in range(ne):
+                    for k in range(3):
+                        if not np.isfinite(r[e, k]):
+                            return sweep, np.nan, np.nan, False, e
+                return sweep, np.nan, np.nan, False, 0
+            Q = np.sqrt(dv2 / max(wr2, floor2)) if dv2 > 0.0 else 0.0
+            hist[(sweep - 1) % m2] = Q
+            if Q <= ROUNDOFF:
+                # the sweep changed nothing above round-off: a fixed point
+                return sweep, Q, Q, True, -1
+            if check:
+                if bound:
+                    if sweep >= m2:
+                        old_max = 0.0
+                        new_max = 0.0
+                        for j in range(check_every):
+                            old_max = max(old_max, hist[(sweep + j) % m2])
+                            new_max = max(new_max, hist[(sweep + check_every + j) % m2])
+                        rho = (new_max / old_max) ** (1.0 / check_every) if old_max > 0.0 else 1.0
+                        err = new_max / (1.0 - rho) if rho < 1.0 else np.inf
+                    else:
+                        err = np.inf
+                else:
+                    err = Q
+                if err <= tol:
+                    return sweep, Q, err, True, -1
+        if extrap:
             g2_prev = _nncg_step(ne, nba, r, r_before, p, vel, vel_before, vp, dv2, g2_prev)
     return max_sweeps, Q, err, False, -1
 
