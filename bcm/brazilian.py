@@ -93,6 +93,9 @@ class CrushParams:
     # measures how often a capped run misses a later peak (σp changes).
     post_peak_sweeps: int | None = None
     post_peak_drop: float = 0.0
+    # "below_peak": the cap starts as above; "break": also right after any step
+    # that broke a bond (before σ_F has fallen — caps the break-up step itself).
+    post_peak_start: str = "below_peak"
     full_curve: bool = False  # run to max_strain instead of stopping after failure
     max_strain: float = 0.05  # end of a full curve (and of any velocity-mode run)
     max_stress_ratio: float = 30.0  # spring mode: give up when the spring force exceeds this × σc d
@@ -119,6 +122,8 @@ class CrushParams:
         _require(self.post_peak_sweeps is None or (isinstance(self.post_peak_sweeps, (int, np.integer)) and self.post_peak_sweeps >= 1),
                  f"post_peak_sweeps must be null or an integer >= 1, got {self.post_peak_sweeps!r}")
         _finite_number("post_peak_drop", self.post_peak_drop, lo=0.0, hi=0.5)
+        _require(self.post_peak_start in ("below_peak", "break"),
+                 f"post_peak_start must be 'below_peak' or 'break', got {self.post_peak_start!r}")
         _require(isinstance(self.max_steps, (int, np.integer)) and self.max_steps >= 1, f"max_steps must be an integer >= 1, got {self.max_steps!r}")
         SolverSettings(
             dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every, relax=self.relax,
@@ -349,7 +354,8 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
             status = "no_failure"
             break
         if (cap_allowed and capped_from is None and row["broken"] > 0 and st.peak > rearm_above
-                and F / d < (1.0 - params.post_peak_drop) * st.peak):
+                and (F / d < (1.0 - params.post_peak_drop) * st.peak
+                     or (params.post_peak_start == "break" and info.n_broken_now > 0))):
             capped_from = (copy.deepcopy(sim), st.copy())
             sim.s.max_sweeps = min(params.post_peak_sweeps, params.max_sweeps)
     bar.close()

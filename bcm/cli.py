@@ -94,6 +94,8 @@ _CRUSH_HELP = {
                         "uncapped, so the peak is never computed capped); 'auto' = never cap",
     "post_peak_drop": "relative drop below the peak that starts the post-peak cap, and the margin below the "
                       "peak at which a capped run rewinds (dimensionless, in [0, 0.5]; 0 = any drop)",
+    "post_peak_start": "'below_peak': the post-peak cap starts as --post-peak-sweeps says; 'break': also "
+                       "right after any step that broke a bond",
     "check_every": "NLGS sweeps between convergence checks",
     "strict": "a non-converged step is an error (exit code 1) instead of being counted",
     "alert_factor": "contact alert distance over d0 (dimensionless)",
@@ -107,7 +109,7 @@ _CRUSH_HELP = {
     "snapshots": "record the contact network at the peak and just before rupture "
                  "(writes network.parquet)",
 }
-_CRUSH_CHOICES = {"loading": ("spring", "velocity"), "norm": ("bound", "quad")}
+_CRUSH_CHOICES = {"loading": ("spring", "velocity"), "norm": ("bound", "quad"), "post_peak_start": ("below_peak", "break")}
 _CRUSH_ALIASES = {"mu_s": ["--mu"]}
 # Flags of the tessellation group of `bcm crush` (dest -> flag), to detect name clashes.
 _TESS_FLAGS = {"d": "--d", "n_v": "--nv", "d0": "--d0", "lam": "--lam", "seed": "--seed",

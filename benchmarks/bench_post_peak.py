@@ -1,9 +1,10 @@
 """The post-peak sweep cap: does it leave σp unchanged, and what does it save?
 
 For each disk of a small matrix (n_v, λ, μs, seed) one crush runs without the
-cap (``post_peak_sweeps=None``) and one with it for each ``--drops`` value
-(the cap starts once a bond has broken and σ_F is that fraction below the
-running peak; ``0`` = as soon as it is below the peak at all). Every row up to
+cap (``post_peak_sweeps=None``) and one with it for each of ``--settings``
+(``START:DROP``: ``below_peak:0`` starts the cap once a bond has broken and
+σ_F is below the running peak; ``break:0.02`` also right after any step
+that broke a bond, and rewinds a capped step within 2 % of the peak). Every row up to
 the cap is bit-identical by construction, and a capped row never becomes the
 peak (the run rewinds instead), so σp can differ only if the uncapped run
 finds a later, higher peak that the capped one misses. The script prints, per
@@ -13,7 +14,7 @@ and total NLGS sweeps of each setting as ratios to the uncapped one (same run,
 same machine; the sweep count is deterministic, the wall time is not).
 
     python benchmarks/bench_post_peak.py [--nv 50 100] [--lam 0 0.8] [--mu 0 0.3 1]
-        [--seeds 1 2] [--drops 0 0.03] [--sweeps 2000] [--csv FILE]
+        [--seeds 1 2] [--settings below_peak:0 break:0.02] [--sweeps 2000] [--csv FILE]
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ def main(argv=None):
     ap.add_argument("--lam", type=float, nargs="+", default=[0.0, 0.8])
     ap.add_argument("--mu", type=float, nargs="+", default=[0.0, 0.3, 1.0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--drops", type=float, nargs="+", default=[0.0, 0.03])
+    ap.add_argument("--settings", nargs="+", default=["below_peak:0", "break:0.02"],
+                    help="capped runs as START:DROP (post_peak_start, post_peak_drop)")
     ap.add_argument("--sweeps", type=int, default=2000, help="post_peak_sweeps of the capped runs")
     ap.add_argument("--max-stress-ratio", type=float, default=15.0)
     ap.add_argument("--csv", help="write the per-disk table here")
@@ -45,7 +47,9 @@ def main(argv=None):
     for nv, lam, mu, seed in itertools.product(args.nv, args.lam, args.mu, args.seeds):
         tess = generate(0.01, n_v=nv, lam=lam, seed=seed)
         settings = [("uncapped", dict(post_peak_sweeps=None))]
-        settings += [(f"drop={dr:g}", dict(post_peak_sweeps=args.sweeps, post_peak_drop=dr)) for dr in args.drops]
+        for spec in args.settings:
+            start, drop = spec.split(":")
+            settings.append((spec, dict(post_peak_sweeps=args.sweeps, post_peak_drop=float(drop), post_peak_start=start)))
         ref = None
         for label, kw in settings:
             t = time.perf_counter()
@@ -58,7 +62,7 @@ def main(argv=None):
                              rel_diff=sp / ref - 1.0, wall_time=wall, steps=s["n_steps"], total_sweeps=s["total_sweeps"], capped_steps=s["post_peak_capped_steps"],
                              rewinds=s["post_peak_rewinds"], broken_at_peak=s["broken_bonds_at_peak"]))
             r = rows[-1]
-            print(f"n_v={nv:4d} lam={lam:.1f} mu_s={mu:.1f} seed={seed}  {label:9s} {r['status']:10s} "
+            print(f"n_v={nv:4d} lam={lam:.1f} mu_s={mu:.1f} seed={seed}  {label:14s} {r['status']:10s} "
                   f"sigma_p/sigma_c={sp:.5f} ({r['rel_diff']:+.1e})  {wall:7.1f} s  {r['total_sweeps']:9d} sweeps  capped {r['capped_steps']:3d}  "
                   f"rewinds {r['rewinds']}  broken at peak {r['broken_at_peak']}", flush=True)
     df = pd.DataFrame(rows)

@@ -197,6 +197,8 @@ def test_velocity_mode_runs(disk40):
         (dict(accel="cg"), "accel"),
         (dict(post_peak_sweeps=0), "post_peak_sweeps"),
         (dict(post_peak_drop=1.5), "post_peak_drop"),
+        (dict(post_peak_drop=-0.01), "post_peak_drop"),
+        (dict(post_peak_start="peak"), "post_peak_start"),
     ],
 )
 def test_bad_crush_parameters(disk40, kw, field):

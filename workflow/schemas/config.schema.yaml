@@ -66,6 +66,7 @@ $defs:
       max_steps: {type: integer, minimum: 1}
       post_peak_sweeps: {oneOf: [{type: "null"}, {type: integer, minimum: 1}]}
       post_peak_drop: {type: number, minimum: 0, maximum: 0.5}
+      post_peak_start: {enum: [below_peak, break]}
 properties:
   benchmarks:
     type: object
