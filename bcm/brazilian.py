@@ -84,18 +84,19 @@ class CrushParams:
     strict: bool = False
     alert_factor: float = 0.05  # alert distance / d0
     stop_fraction: float = 0.5  # stop once σ_F < stop_fraction · peak and the bond graph split
-    # Past the peak: once a bond has broken and σ_F is post_peak_drop below the
-    # running peak (0: below it at all), cap NLGS at post_peak_sweeps per step
-    # (None: never). The capped steps only carry the run to the failure test:
-    # should σ_F climb back to (1 - post_peak_drop) · peak, the run rewinds to
-    # where the cap began and goes on uncapped (re-arming the cap only past a new
-    # peak), so no capped step is ever the peak. benchmarks/bench_post_peak.py
-    # measures how often a capped run misses a later peak (σp changes).
+    # Past the peak: right after a step that broke a bond, or once a bond has broken
+    # and σ_F is post_peak_drop below the running peak, cap NLGS at post_peak_sweeps
+    # per step (None: never). The capped steps only carry the run to the failure
+    # test: should a capped step's σ_F come within post_peak_drop of the peak, the
+    # run rewinds to where the cap began and goes on uncapped (re-arming the cap
+    # only past a new peak), so no capped step is ever the peak.
+    # post_peak_start="below_peak" waits for the drop instead of the break.
+    # benchmarks/bench_post_peak.py measures that σp is unchanged (README, Speed):
+    # with "break", a margin of 0.01 let one capped step hide a later peak on 1 of
+    # 16 disks (-0.06 %); 0.02 changed none of 34.
     post_peak_sweeps: int | None = None
-    post_peak_drop: float = 0.0
-    # "below_peak": the cap starts as above; "break": also right after any step
-    # that broke a bond (before σ_F has fallen — caps the break-up step itself).
-    post_peak_start: str = "below_peak"
+    post_peak_drop: float = 0.02
+    post_peak_start: str = "break"
     full_curve: bool = False  # run to max_strain instead of stopping after failure
     max_strain: float = 0.05  # end of a full curve (and of any velocity-mode run)
     max_stress_ratio: float = 30.0  # spring mode: give up when the spring force exceeds this × σc d

@@ -89,13 +89,14 @@ _CRUSH_HELP = {
     "accel": "'nncg': conjugate-gradient acceleration of the NLGS sweeps (same laws, fewer sweeps); "
              "'none': plain NLGS (the paper's method)",
     "order": "NLGS contact order: 'interleaved' (consecutive updates share no body) or 'sorted'",
-    "post_peak_sweeps": "once a bond has broken and sigma_F is --post-peak-drop below the peak, cap NLGS at "
-                        "this many sweeps per step (a recovery to the peak rewinds and redoes the capped steps "
-                        "uncapped, so the peak is never computed capped); 'auto' = never cap",
-    "post_peak_drop": "relative drop below the peak that starts the post-peak cap, and the margin below the "
-                      "peak at which a capped run rewinds (dimensionless, in [0, 0.5]; 0 = any drop)",
-    "post_peak_start": "'below_peak': the post-peak cap starts as --post-peak-sweeps says; 'break': also "
-                       "right after any step that broke a bond",
+    "post_peak_sweeps": "right after a step that broke a bond (or once sigma_F is --post-peak-drop below the "
+                        "peak after a break), cap NLGS at this many sweeps per step; a capped step within "
+                        "--post-peak-drop of the peak rewinds and redoes the capped steps uncapped, so the peak "
+                        "is never computed capped; 'auto' = never cap",
+    "post_peak_drop": "margin below the peak: a capped step above (1 - margin) * peak rewinds, and a drop "
+                      "below it after a break also starts the cap (dimensionless, in [0, 0.5])",
+    "post_peak_start": "'break': the post-peak cap starts right after a step that broke a bond; "
+                       "'below_peak': only once sigma_F is --post-peak-drop below the peak after a break",
     "check_every": "NLGS sweeps between convergence checks",
     "strict": "a non-converged step is an error (exit code 1) instead of being counted",
     "alert_factor": "contact alert distance over d0 (dimensionless)",

@@ -22,10 +22,10 @@ crush:
   tol: 1.0e-7              # Quad norm; <= 0.3 % on sigma_p (work-precision report); 1e-6 is 2-7 % low at n_v >= 200
   max_sweeps: 100000
   accel: nncg              # conjugate-gradient-accelerated NLGS: same tolerance, ~2x fewer sweeps (README, Speed)
-  # Once a bond has broken and sigma_F is below its peak, cap the sweeps per step: the remaining
-  # steps only carry the run to the failure test, and a recovery to the peak rewinds and redoes
-  # them uncapped, so sigma_p is never computed capped (benchmarks/bench_post_peak.py measures
-  # that it is unchanged). Off (null) where a figure shows the post-peak state (Figs 4, 5, 8).
+  # Right after a step that broke a bond, cap the sweeps per step: the remaining steps only carry
+  # the run to the failure test, and a capped step within 2 % of the peak (post_peak_drop) rewinds
+  # and redoes them uncapped, so sigma_p is never computed capped (benchmarks/bench_post_peak.py
+  # measures that it is unchanged). Off (null) where a figure shows the post-peak state (Figs 4, 5, 8).
   post_peak_sweeps: 2000
   # Stop as "no_failure" once the spring force reaches 30 sigma_c d: 25x the paper's largest
   # strength (1.2 sigma_c), far above any peak we measured on disks that do fail (<= ~12), so a

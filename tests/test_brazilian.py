@@ -116,11 +116,18 @@ def test_post_peak_cap_leaves_the_peak_and_the_failure_unchanged(disk40):
     assert cap.summary["post_peak_capped_steps"] >= 1
     capped = cap.series[cap.series.capped]
     assert (capped.sweeps <= 50).all() and (capped.step > pk).all()
-    # default post_peak_drop = 0: the cap starts right after the first step that is below the running
-    # peak once a bond has broken, and stays on to the end (no recovery here)
+    # defaults (post_peak_start "break"): the cap starts right after the first step that broke a bond
+    # and stays on to the end (no capped step comes within post_peak_drop of the peak here)
     se = cap.series
-    trigger = se[(se.broken > 0) & (se.sigma_F < se.sigma_F.cummax())].step.min()
+    assert cap.summary["post_peak_rewinds"] == 0
+    trigger = se[se.broken_now > 0].step.min()
     assert capped.step.tolist() == list(range(trigger + 1, int(se.step.max()) + 1))
+    # "below_peak" waits until sigma_F is post_peak_drop below the running peak after a break
+    late = crush(disk40, CrushParams(mu_s=0.3, post_peak_sweeps=50, post_peak_start="below_peak", post_peak_drop=0.0))
+    sl = late.series
+    trigger = sl[(sl.broken > 0) & (sl.sigma_F < sl.sigma_F.cummax())].step.min()
+    assert sl[sl.capped].step.tolist() == list(range(trigger + 1, int(sl.step.max()) + 1))
+    assert late.summary["sigma_p"] == full.summary["sigma_p"]
     assert full.summary["post_peak_capped_steps"] == 0
 
 
@@ -129,7 +136,22 @@ def test_post_peak_cap_rewinds_when_the_stress_recovers(disk40):
     uncapped, so σp is exactly the uncapped run's and the series has each step once."""
     kw = dict(mu_s=0.3, tol=1e-6, platen_mass_ratio=0.01)
     full = crush(disk40, CrushParams(**kw))
-    cap = crush(disk40, CrushParams(post_peak_sweeps=5, post_peak_drop=1e-3, **kw))
+    cap = crush(disk40, CrushParams(post_peak_sweeps=5, post_peak_drop=1e-3, post_peak_start="below_peak", **kw))
+    assert cap.summary["post_peak_rewinds"] >= 1
+    assert cap.summary["sigma_p"] == full.summary["sigma_p"]
+    assert cap.series.step.tolist() == list(range(len(cap.series)))
+
+
+def test_post_peak_cap_after_a_break_rewinds_when_the_peak_comes_later():
+    """This disk's first bond breaks one step before its peak. The default cap starts right after the
+    break; the capped step comes within post_peak_drop of the peak, so the run rewinds, recomputes that
+    step uncapped and finds the same peak as the uncapped run."""
+    tess = generate(0.01, n_v=40, lam=0.0, seed=6)
+    kw = dict(mu_s=0.0, tol=1e-6)
+    full = crush(tess, CrushParams(**kw))
+    cap = crush(tess, CrushParams(post_peak_sweeps=200, **kw))
+    fs = full.series
+    assert fs[fs.broken_now > 0].step.min() < full.summary["peak_step"]  # the premise: a break before the peak
     assert cap.summary["post_peak_rewinds"] >= 1
     assert cap.summary["sigma_p"] == full.summary["sigma_p"]
     assert cap.series.step.tolist() == list(range(len(cap.series)))
