@@ -93,7 +93,7 @@ class CrushParams:
     # post_peak_start="below_peak" waits for the drop instead of the break.
     # benchmarks/bench_post_peak.py measures that σp is unchanged (README, Speed):
     # with "break", a margin of 0.01 let one capped step hide a later peak on 1 of
-    # 16 disks (-0.06 %); 0.02 changed none of 34.
+    # 16 disks (-0.06 %); 0.02 changed none of 36.
     post_peak_sweeps: int | None = None
     post_peak_drop: float = 0.02
     post_peak_start: str = "break"

@@ -146,14 +146,14 @@ accuracy:
     refinement: {tol: 1.0e-7, load_step: 1.0e-3, accel: none}
     # the production defaults (CrushParams defaults unless overridden here)
     default: {}
-    # the paper's own solver regime (LMGC90-like: imposed platen velocity,
+    # the paper's own solver regime (LMGC90-like: plain NLGS, imposed platen velocity,
     # Quad norm, tol 1.666e-4, a few thousand sweeps), at several platen speeds,
     # and the same velocity loading converged (tol 1e-6, 1e5 sweeps)
     paper:
-      lmgc90_v2e-5: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-5, max_steps: 20000}
-      lmgc90_v2e-6: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-6, max_steps: 20000}
-      lmgc90_v2e-7: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-7, max_steps: 20000}
-      lmgc90_v2e-8: {loading: velocity, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-8, max_steps: 20000}
+      lmgc90_v2e-5: {loading: velocity, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-5, max_steps: 20000}
+      lmgc90_v2e-6: {loading: velocity, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-6, max_steps: 20000}
+      lmgc90_v2e-7: {loading: velocity, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-7, max_steps: 20000}
+      lmgc90_v2e-8: {loading: velocity, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, strain_step: 2.0e-8, max_steps: 20000}
       velocity_converged_v2e-7: {loading: velocity, norm: quad, tol: 1.0e-6, max_sweeps: 100000, strain_step: 2.0e-7, max_steps: 20000}
     # one knob at a time (on top of base + CrushParams defaults)
     knobs:
