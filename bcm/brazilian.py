@@ -88,8 +88,8 @@ class CrushParams:
     # and σ_F is post_peak_drop below the running peak, cap NLGS at post_peak_sweeps
     # per step (None: never). The capped steps only carry the run to the failure
     # test: should a capped step's σ_F come within post_peak_drop of the peak, the
-    # run rewinds to where the cap began and goes on uncapped (re-arming the cap
-    # only past a new peak), so no capped step is ever the peak.
+    # run rewinds to where the cap began and goes on uncapped (a break re-arms the
+    # cap only past a new peak, a drop at once), so no capped step is ever the peak.
     # post_peak_start="below_peak" waits for the drop instead of the break.
     # benchmarks/bench_post_peak.py measures that σp is unchanged (README, Speed):
     # with "break", a margin of 0.01 let one capped step hide a later peak on 1 of
@@ -319,7 +319,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
             # the stress recovers: back to the checkpoint (taken before the cap), on uncapped
             sim, st = capped_from
             capped_from = None
-            # the uncapped rerun repeats the same steps; re-arm only past a new peak (no loop)
+            # the uncapped rerun repeats the same steps: no cap on a break before a new peak
             rearm_above = st.peak
             rewinds += 1
             continue
@@ -354,9 +354,11 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
         if params.loading == "spring" and f_spring / d > params.max_stress_ratio * sc:
             status = "no_failure"
             break
-        if (cap_allowed and capped_from is None and row["broken"] > 0 and st.peak > rearm_above
-                and (F / d < (1.0 - params.post_peak_drop) * st.peak
-                     or (params.post_peak_start == "break" and info.n_broken_now > 0))):
+        # after a rewind only a real drop (or a new peak) starts the cap again: each rewind is then
+        # followed by at least one more uncapped step, so the run cannot loop
+        dropped = row["broken"] > 0 and F / d < (1.0 - params.post_peak_drop) * st.peak
+        broke = params.post_peak_start == "break" and info.n_broken_now > 0 and st.peak > rearm_above
+        if cap_allowed and capped_from is None and (dropped or broke):
             capped_from = (copy.deepcopy(sim), st.copy())
             sim.s.max_sweeps = min(params.post_peak_sweeps, params.max_sweeps)
     bar.close()
