@@ -140,6 +140,9 @@ def test_post_peak_cap_rewinds_when_the_stress_recovers(disk40):
     assert cap.summary["post_peak_rewinds"] >= 1
     assert cap.summary["sigma_p"] == full.summary["sigma_p"]
     assert cap.series.step.tolist() == list(range(len(cap.series)))
+    # no new peak after the rewind, yet the later drop caps the run again
+    assert cap.summary["peak_step"] == full.summary["peak_step"]
+    assert cap.summary["post_peak_capped_steps"] >= 1
 
 
 def test_post_peak_cap_after_a_break_rewinds_when_the_peak_comes_later():
