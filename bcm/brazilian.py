@@ -298,7 +298,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     bar = _Progress(progress)
     capped_from = None  # (checkpoint of sim and run state) while the post-peak cap is on
     cap_allowed = params.post_peak_sweeps is not None
-    rearm_above = -np.inf  # after a rewind the cap waits for a new peak above this
+    rearm_above = -np.inf  # after a rewind a break starts the cap only past a new peak above this
     rewinds = 0
     while len(st.rows) < params.max_steps:
         y_before = float(sim.pos[top, 1])

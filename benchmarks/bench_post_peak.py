@@ -25,7 +25,7 @@ import time
 
 import pandas as pd
 
-from bcm.brazilian import CrushParams, crush
+from bcm.brazilian import CrushParams, InputError, crush
 from bcm.tessellation import generate
 
 
@@ -41,17 +41,22 @@ def main(argv=None):
     ap.add_argument("--max-stress-ratio", type=float, default=15.0)
     ap.add_argument("--csv", help="write the per-disk table here")
     args = ap.parse_args(argv)
+    capped = []
+    for spec in args.settings:
+        start, _, drop = spec.partition(":")
+        try:
+            kw = dict(post_peak_sweeps=args.sweeps, post_peak_drop=float(drop), post_peak_start=start)
+            CrushParams(**kw).validate()
+        except (ValueError, InputError) as exc:
+            ap.error(f"--settings {spec!r}: expected START:DROP with START below_peak|break, DROP in [0, 0.5] ({exc})")
+        capped.append((spec, kw))
     # load the compiled kernels once, so the first timed crush does not pay for it
     crush(generate(0.01, n_v=10, lam=0.8, seed=1), CrushParams(max_steps=5))
     rows = []
     for nv, lam, mu, seed in itertools.product(args.nv, args.lam, args.mu, args.seeds):
         tess = generate(0.01, n_v=nv, lam=lam, seed=seed)
-        settings = [("uncapped", dict(post_peak_sweeps=None))]
-        for spec in args.settings:
-            start, drop = spec.split(":")
-            settings.append((spec, dict(post_peak_sweeps=args.sweeps, post_peak_drop=float(drop), post_peak_start=start)))
         ref = None
-        for label, kw in settings:
+        for label, kw in [("uncapped", dict(post_peak_sweeps=None))] + capped:
             t = time.perf_counter()
             res = crush(tess, CrushParams(mu_s=mu, max_stress_ratio=args.max_stress_ratio, **kw))
             wall = time.perf_counter() - t
