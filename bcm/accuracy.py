@@ -304,6 +304,23 @@ def workprecision_settings(cfg: dict) -> list[Setting]:
     return out
 
 
+def cfg_for_disk(cfg: dict, disk: dict) -> dict:
+    """The work–precision settings that run on ``disk``.
+
+    A ``large`` block (``{min_n_v, reference, refinement, paper, knobs, joint}``)
+    replaces those keys for disks with n_v >= ``min_n_v``: the plain-NLGS
+    reference at a quarter of the load step costs hours per crush at n_v = 1000,
+    so large disks get a lean set with an accelerated reference. Keys the block
+    does not give are inherited. The ``large`` key itself is always dropped, so
+    the small disks' settings do not depend on it.
+    """
+    out = {k: v for k, v in cfg.items() if k != "large"}
+    large = cfg.get("large")
+    if large and int(disk.get("n_v", 0)) >= int(large["min_n_v"]):
+        out.update({k: v for k, v in large.items() if k != "min_n_v"})
+    return out
+
+
 def run_workprecision_disk(disk: dict, cfg: dict, *, log=print) -> tuple[pd.DataFrame, pd.DataFrame]:
     """All settings of ``cfg`` on one disk. Returns (table, curves).
 
@@ -312,6 +329,7 @@ def run_workprecision_disk(disk: dict, cfg: dict, *, log=print) -> tuple[pd.Data
     repeats. Errors are relative to the reference (same loading mode); paper
     settings in velocity mode are also compared with the spring reference for σp.
     """
+    cfg = cfg_for_disk(cfg, disk)
     tess = make_disk(disk)
     base = dict(cfg.get("base", {}))
     lp = limit_load(tess, base.get("sigma_c", 1e7), base.get("mu_s", 0.3), base.get("platen_friction", 0.3))
@@ -380,7 +398,7 @@ def stability_cases(cfg: dict) -> list[dict]:
     sweep: {field: [values]}, disk_sweep: {field: [values]}}; a ``sweep`` or
     ``disk_sweep`` entry expands into one case per value (name suffixed).
     ``params`` are on top of ``cfg["base"]``. ``case_set: full`` appends
-    ``cfg["full_extra"]``. A params entry ``dt_ref_sigma_c`` fixes the time step
+    ``cfg["full_extra"]``. A case's ``timeout`` (s) overrides ``cfg["timeout"]``. A params entry ``dt_ref_sigma_c`` fixes the time step
     to the automatic one at that σc (resolved when the case runs).
     """
     base = dict(cfg.get("base", {}))
@@ -399,7 +417,8 @@ def stability_cases(cfg: dict) -> list[dict]:
         for pov, dov, suf in variants:
             params = {**base, **c.get("params", {}), **pov}
             out.append(dict(name=c["name"] + suf, group=c["name"], disk={**c.get("disk", {}), **dov}, params=params,
-                            pre_broken=int(c.get("pre_broken", 0)), limit=bool(c.get("limit", True))))
+                            pre_broken=int(c.get("pre_broken", 0)), limit=bool(c.get("limit", True)),
+                            **({"timeout": float(c["timeout"])} if "timeout" in c else {})))
     return out
 
 
@@ -462,6 +481,6 @@ def stability_checks(row: dict, *, energy_tol: float = 1e-2, overlap_tol: float 
                 ok=bool(finite and energy and overlap and lp_ok), clear_error=bool(err and row.get("error")))
 
 
-__all__ = ["Probe", "make_disk", "disk_label", "measure_crush", "errors_vs_reference", "curve_error",
+__all__ = ["Probe", "cfg_for_disk", "make_disk", "disk_label", "measure_crush", "errors_vs_reference", "curve_error",
            "workprecision_settings", "run_workprecision_disk", "stability_cases", "run_stability_case",
            "stability_checks", "without_bonds", "central_side", "scatter_of", "choose_default", "energy_measures"]

@@ -124,17 +124,15 @@ accuracy:
         - {n_v: 100, lam: 0.8, seed: 2}
         - {n_v: 100, lam: 0.0, seed: 1}
         - {n_v: 100, lam: 0.0, seed: 2}
+      # n_v = 200 with every setting; n_v = 1000 (Fig 7's size) with the lean `large` set below.
+      # About 2 h on one core (n_v = 200: ~12 min per disk; n_v = 1000: ~35 min per disk).
       full:
         - {n_v: 200, lam: 0.8, seed: 1}
         - {n_v: 200, lam: 0.8, seed: 2}
-        - {n_v: 200, lam: 0.8, seed: 3}
         - {n_v: 200, lam: 0.0, seed: 1}
         - {n_v: 200, lam: 0.0, seed: 2}
-        - {n_v: 200, lam: 0.0, seed: 3}
         - {n_v: 1000, lam: 0.8, seed: 1}
-        - {n_v: 1000, lam: 0.8, seed: 2}
         - {n_v: 1000, lam: 0.0, seed: 1}
-        - {n_v: 1000, lam: 0.0, seed: 2}
     # wall time = median over `repeats` runs of each setting (runs are deterministic)
     repeats: 1
     # CrushParams common to every setting (mu_s = 0.3 as in the issue)
@@ -171,6 +169,20 @@ accuracy:
     # a setting qualifies as a default when its worst |sigma_p error| over the
     # disks is below scatter_fraction x the sample-to-sample scatter (CV) of sigma_p
     scatter_fraction: 0.2
+    # disks with n_v >= min_n_v: the plain-NLGS reference above (tol 1e-8, a quarter of the load
+    # step) costs ~5 min at n_v = 200 and, at the measured n_v^1.7 cost of plain NLGS, well over an
+    # hour per crush at n_v = 1000. There the reference is the accelerated solver one decade tighter
+    # at half the load step; plain NLGS vs the accelerated solver at n_v = 1000 is in the
+    # benchmarks (same tolerance, same disk). No paper-regime runs (they are about n_v <= 200).
+    large:
+      min_n_v: 1000
+      reference: {tol: 1.0e-8, load_step: 1.0e-3}
+      refinement: {tol: 1.0e-7, load_step: 1.0e-3}
+      paper: {}
+      knobs:
+        tol: [1.0e-5, 1.0e-6]
+        load_step: [5.0e-3]
+      joint: []
   stability:
     case_set: default
     # seconds; a case still running then is killed and reported as status "timeout"
@@ -208,13 +220,15 @@ accuracy:
     # appended with case_set: full (n_v up to 4000: the biggest ones capped in steps)
     full_extra:
       - {name: n_v_large, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [1000]}}
-      - {name: n_v_huge, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [4000]}, params: {max_steps: 300}}
+      # n_v = 4000: the first 300 steps (to 0.6 sigma_c, linear range) - stability, not sigma_p;
+      # a whole crush is ~1.5 h (cost n_v^1.9); 300 steps took > 900 s, hence its own timeout
+      - {name: n_v_huge, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [4000]}, params: {max_steps: 300}, timeout: 3600}
 
 # Speed report (`snakemake -c2 benchmarks` -> results/benchmarks.md, results/tables/benchmarks_cost.csv,
 # results/figures/cost_vs_nv.{png,pdf}); one crush per n_v (lambda = 0.8, mu_s = 0.3, seed 1).
 benchmarks:
   nv: [50, 100, 200, 500, 1000]
   baseline_max_nv: 1000    # plain NLGS is run up to this n_v (it is the slow part)
-  reference_nv: [200, 500]  # tol / 10 runs: the sigma_p error of the defaults
+  reference_nv: [200, 500, 1000]  # tol / 10 runs: the sigma_p error of the defaults
   kernel_nv: 1000
   kernel_sweeps: 2000

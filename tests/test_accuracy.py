@@ -203,3 +203,18 @@ def test_limit_command_through_main(capsys):
     assert main(["limit", "--nv", "50", "--lam", "0.8", "--seed", "1", "--mu", "0"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("sigma_LP = ") and "sigma_LP/sigma_c = 1.567" in out
+
+
+def test_large_disks_get_the_lean_workprecision_set_and_small_ones_do_not_see_it():
+    from bcm.accuracy import cfg_for_disk, workprecision_settings
+    cfg = dict(base={"mu_s": 0.3}, reference={"tol": 1e-8, "accel": "none"}, refinement={"tol": 1e-7},
+               default={}, paper={"p": {"loading": "velocity"}}, knobs={"tol": [1e-3, 1e-5], "max_sweeps": [10]},
+               joint=[{"tol": 1e-3}],
+               large={"min_n_v": 1000, "reference": {"tol": 1e-8}, "paper": {}, "knobs": {"tol": [1e-5]}, "joint": []})
+    small = cfg_for_disk(cfg, {"n_v": 200})
+    assert "large" not in small and small == {k: v for k, v in cfg.items() if k != "large"}
+    big = cfg_for_disk(cfg, {"n_v": 1000})
+    assert big["reference"] == {"tol": 1e-8} and big["refinement"] == {"tol": 1e-7} and big["base"] == {"mu_s": 0.3}
+    labels = [s.label for s in workprecision_settings(big)]
+    assert labels == ["reference=ref", "refinement=ref/2", "default=default", "tol=1e-05"]
+    assert len(workprecision_settings(small)) == 3 + 1 + 3 + 1

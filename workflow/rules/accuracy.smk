@@ -6,7 +6,7 @@
 # Not cached between workflows on purpose: these jobs measure wall time on *this* machine.
 import re
 
-from bcm.accuracy import disk_label, stability_cases
+from bcm.accuracy import cfg_for_disk, disk_label, stability_cases
 
 ACC = config["accuracy"]
 ACC_WP = ACC["workprecision"]
@@ -41,7 +41,7 @@ rule workprecision_disk:
     params:
         mode="disk",
         disk=lambda wc: ACC_WP_DISKS[wc.acc_disk],
-        cfg=ACC_WP_CFG,
+        cfg=lambda wc: cfg_for_disk(ACC_WP_CFG, ACC_WP_DISKS[wc.acc_disk]),
     script:
         "../scripts/accuracy_workprecision.py"
 
@@ -82,7 +82,8 @@ rule stability_case:
         "../envs/bcm.yaml"
     threads: 1
     resources:
-        runtime=lambda wc: int(ACC_ST.get("timeout", 900)) // 60 + 5,
+        runtime=lambda wc: int(ACC_ST_CASES[wc.acc_case].get("timeout") or ACC_ST.get("timeout", 900)) // 60
+        + 5,
         mem_mb=2000,
     params:
         mode="case",

@@ -33,6 +33,7 @@ $defs:
       pre_broken: {type: integer, minimum: 0}
       sweep: {type: object, additionalProperties: {type: array, minItems: 1}}
       disk_sweep: {type: object, additionalProperties: {type: array, minItems: 1}}
+      timeout: {type: number, exclusiveMinimum: 0}
   crush:
     description: fields of bcm.brazilian.CrushParams (snapshots is set by the workflow)
     type: object
@@ -105,6 +106,18 @@ properties:
           knobs: {type: object, additionalProperties: {type: array, minItems: 1}}
           joint: {type: array, items: {type: object}}
           scatter_fraction: {type: number, exclusiveMinimum: 0}
+          large:
+            type: object
+            additionalProperties: false
+            required: [min_n_v]
+            properties:
+              min_n_v: {type: integer, minimum: 1}
+              reference: {type: object}
+              refinement: {type: object}
+              default: {type: object}
+              paper: {type: object, additionalProperties: {type: object}}
+              knobs: {type: object, additionalProperties: {type: array, minItems: 1}}
+              joint: {type: array, items: {type: object}}
       stability:
         type: object
         additionalProperties: false

@@ -23,7 +23,7 @@ from bcm.accuracy import run_stability_case  # noqa: E402
 
 def run_case(case, cfg, out):
     kw = dict(energy_tol=cfg.get("energy_tol", 1e-2), overlap_tol=cfg.get("overlap_tol", 0.05), lp_tol=cfg.get("lp_tol", 0.01))
-    status, value, wall = run_with_timeout(run_stability_case, (case,), kw, timeout=float(cfg.get("timeout", 900)))
+    status, value, wall = run_with_timeout(run_stability_case, (case,), kw, timeout=float(case.get("timeout") or cfg.get("timeout", 900)))
     if status == "ok":
         row = value
     else:

@@ -99,7 +99,13 @@ def report(t: pd.DataFrame, cfg: dict, path):
     scat = _group_scatter(t)
     cv = float(np.nanmedian(scat.cv)) if len(scat) else float("nan")
     lines += [f"Disks: {t.disk.nunique()} ({', '.join(sorted(t.disk.unique()))}); base {cfg.get('base')}.",
-              f"Reference: {cfg['reference']} (on top of the CrushParams defaults); refinement (next-tightest): {cfg['refinement']}.", ""]
+              f"Reference: {cfg['reference']} (on top of the CrushParams defaults); refinement (next-tightest): {cfg['refinement']}."]
+    if cfg.get("large"):
+        lg = cfg["large"]
+        lines += [f"Disks with n_v >= {lg['min_n_v']} run a lean set: reference {lg.get('reference', cfg['reference'])}, "
+                  f"refinement {lg.get('refinement', cfg['refinement'])}, knobs {lg.get('knobs', cfg['knobs'])}, "
+                  f"paper regime {sorted(lg.get('paper', cfg['paper']))}."]
+    lines += [""]
     ref = t[t.knob == "reference"][["disk", "status", "sigma_p_over_sigma_c", "sigma_p_over_lp", "nonconverged_steps", "wall_time"]]
     rf2 = t[t.knob == "refinement"].set_index("disk").rel_err_sigma_p
     dft = t[t.knob == "default"].set_index("disk")
