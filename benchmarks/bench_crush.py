@@ -30,8 +30,10 @@ import time
 import numpy as np
 import pandas as pd
 
-from bcm.brazilian import CrushParams, crush
-from bcm.tessellation import generate
+# this repository's bcm/, whatever bcm is installed
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from bcm.brazilian import CrushParams, crush  # noqa: E402
+from bcm.tessellation import generate  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_sweep  # noqa: E402

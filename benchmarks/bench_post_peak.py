@@ -20,13 +20,17 @@ same machine; the sweep count is deterministic, the wall time is not).
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import itertools
 import time
 
 import pandas as pd
 
-from bcm.brazilian import CrushParams, InputError, crush
-from bcm.tessellation import generate
+# this repository's bcm/, whatever bcm is installed
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from bcm.brazilian import CrushParams, InputError, crush  # noqa: E402
+from bcm.tessellation import generate  # noqa: E402
 
 
 def main(argv=None):

@@ -9,13 +9,17 @@ same run; (2) the wall time of a default n_v = 500 crush.
 """
 
 import argparse
+import os
+import sys
 import time
 
 import numpy as np
 
-from bcm.brazilian import CrushParams, build, crush
-from bcm.solver import interleaved_order, nlgs
-from bcm.tessellation import generate
+# this repository's bcm/, whatever bcm is installed
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from bcm.brazilian import CrushParams, build, crush  # noqa: E402
+from bcm.solver import interleaved_order, nlgs  # noqa: E402
+from bcm.tessellation import generate  # noqa: E402
 
 
 def loaded_sim(nv, seed=1, steps=150):

@@ -21,15 +21,19 @@ active-set method would have to find; the probe measures the linear part only.
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import cg
 
-from bcm.brazilian import CrushParams, build
-from bcm.simulation import apply_all
-from bcm.solver import nlgs
-from bcm.tessellation import generate
+# this repository's bcm/, whatever bcm is installed
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from bcm.brazilian import CrushParams, build  # noqa: E402
+from bcm.simulation import apply_all  # noqa: E402
+from bcm.solver import nlgs  # noqa: E402
+from bcm.tessellation import generate  # noqa: E402
 
 THRESHOLDS = (1.5e-5, 3.5e-6, 1.5e-7, 1.5e-8, 1e-10)
 

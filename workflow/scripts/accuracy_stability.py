@@ -16,6 +16,8 @@ import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__).resolve().parent))  # noqa: F821
+# the engine that runs is this project's bcm/ (the one hashed into the cache keys), not an installed one
+sys.path.insert(0, str(Path(sys.path[0]).parents[1]))
 from accuracy_common import figure, fmt, log_to, markdown_table, run_with_timeout, save_figure, write_json, write_table  # noqa: E402
 
 from bcm.accuracy import run_stability_case  # noqa: E402

@@ -6,10 +6,14 @@ columns the series (s_<col>), the contact network (net_<col>) and the cell outli
 when the figure needs them.
 """
 import json
+import os
+import sys
 
 import pandas as pd
 
-from bcm.io import write_parquet
+# this project's bcm/, not an installed one
+sys.path.insert(0, os.path.dirname(os.path.dirname(snakemake.scriptdir)))  # noqa: F821
+from bcm.io import write_parquet  # noqa: E402
 
 needs = snakemake.params.needs
 items = snakemake.params.runs

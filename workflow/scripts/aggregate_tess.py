@@ -1,7 +1,12 @@
 """Snakemake script: Fig 1 data, the cell outlines of each tessellation as list columns."""
+import os
+import sys
+
 import pandas as pd
 
-from bcm.io import read_parquet_metadata, write_parquet
+# this project's bcm/, not an installed one
+sys.path.insert(0, os.path.dirname(os.path.dirname(snakemake.scriptdir)))  # noqa: F821
+from bcm.io import read_parquet_metadata, write_parquet  # noqa: E402
 
 rows = []
 for item, path in zip(snakemake.params.runs, snakemake.input.tess):
