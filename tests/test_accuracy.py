@@ -141,6 +141,19 @@ def test_workprecision_settings_from_config():
     cases = stability_cases(cfg["stability"])
     assert len({c["name"] for c in cases}) == len(cases)
     assert any(c["group"] == "sigma_c" for c in cases)
+    # the full set's n_v = 4000 case carries its own timeout; the others use the global one
+    full = stability_cases({**cfg["stability"], "case_set": "full"})
+    huge = [c for c in full if c["group"] == "n_v_huge"]
+    assert huge and all(c["timeout"] > cfg["stability"]["timeout"] for c in huge)
+    assert all("timeout" not in c for c in cases)
+    # every large disk of the full work-precision set gets the lean set, every setting valid
+    from bcm.accuracy import cfg_for_disk
+    large = [d for d in wp["disk_sets"]["full"] if d["n_v"] >= wp["large"]["min_n_v"]]
+    assert {d["lam"] for d in large} == {0.0, 0.8}
+    lean = workprecision_settings(cfg_for_disk(wp, large[0]))
+    assert len(lean) < len(st) and lean[0].overrides == wp["large"]["reference"]
+    for s in lean:
+        CrushParams(**{**wp["base"], **s.overrides}).validate()
 
 
 def test_stability_checks_flag_a_bad_row():

@@ -141,7 +141,8 @@ def test_two_seeds_give_two_different_results(wf):
 
 @pytest.mark.parametrize("overlay, key", [("fig6: {mu_sx: [0.1]}\n", "mu_sx"),
                                           ("crush: {load_step: 5.0}\n", "load_step"),
-                                          ("fig7: {lam: [0.0, 0.95]}\n", "0.95")])
+                                          ("fig7: {lam: [0.0, 0.95]}\n", "0.95"),
+                                          ("accuracy: {workprecision: {large: {min_n_vv: 1000}}}\n", "min_n_vv")])
 def test_bad_config_fails_before_any_job_naming_the_key(wf, overlay, key):
     (wf / "bad.yaml").write_text(overlay)
     rc, out = smk(wf, "-n", "-c2", "--configfile", "config/smoke.yaml", "bad.yaml", check=False)
