@@ -125,13 +125,13 @@ accuracy:
         - {n_v: 100, lam: 0.0, seed: 1}
         - {n_v: 100, lam: 0.0, seed: 2}
       # n_v = 200 with every setting; n_v = 1000 (Fig 7's size) with the lean `large` set below.
-      # About 2 h on one core (n_v = 200: ~12 min per disk; n_v = 1000: ~35 min per disk).
+      # Its reference (tol 1e-8) alone takes over an hour per n_v = 1000 disk on one core, so the
+      # set has one; add {n_v: 1000, lam: 0.8, seed: 1} (the benchmark disk) given the time.
       full:
         - {n_v: 200, lam: 0.8, seed: 1}
         - {n_v: 200, lam: 0.8, seed: 2}
         - {n_v: 200, lam: 0.0, seed: 1}
         - {n_v: 200, lam: 0.0, seed: 2}
-        - {n_v: 1000, lam: 0.8, seed: 1}
         - {n_v: 1000, lam: 0.0, seed: 1}
     # wall time = median over `repeats` runs of each setting (runs are deterministic)
     repeats: 1

@@ -149,7 +149,7 @@ def test_workprecision_settings_from_config():
     # every large disk of the full work-precision set gets the lean set, every setting valid
     from bcm.accuracy import cfg_for_disk
     large = [d for d in wp["disk_sets"]["full"] if d["n_v"] >= wp["large"]["min_n_v"]]
-    assert {d["lam"] for d in large} == {0.0, 0.8}
+    assert large  # the full set has a large disk
     lean = workprecision_settings(cfg_for_disk(wp, large[0]))
     assert len(lean) < len(st) and lean[0].overrides == wp["large"]["reference"]
     for s in lean:
