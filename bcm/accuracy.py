@@ -398,7 +398,7 @@ def stability_cases(cfg: dict) -> list[dict]:
     sweep: {field: [values]}, disk_sweep: {field: [values]}}; a ``sweep`` or
     ``disk_sweep`` entry expands into one case per value (name suffixed).
     ``params`` are on top of ``cfg["base"]``. ``case_set: full`` appends
-    ``cfg["full_extra"]``. A case's ``timeout`` (s) overrides ``cfg["timeout"]``. A params entry ``dt_ref_sigma_c`` fixes the time step
+    ``cfg["full_extra"]``. ``timeout`` (s): the case's own, else ``cfg["timeout"]``. A params entry ``dt_ref_sigma_c`` fixes the time step
     to the automatic one at that σc (resolved when the case runs).
     """
     base = dict(cfg.get("base", {}))
@@ -418,7 +418,7 @@ def stability_cases(cfg: dict) -> list[dict]:
             params = {**base, **c.get("params", {}), **pov}
             out.append(dict(name=c["name"] + suf, group=c["name"], disk={**c.get("disk", {}), **dov}, params=params,
                             pre_broken=int(c.get("pre_broken", 0)), limit=bool(c.get("limit", True)),
-                            **({"timeout": float(c["timeout"])} if "timeout" in c else {})))
+                            timeout=float(c.get("timeout", cfg.get("timeout", 900)))))
     return out
 
 

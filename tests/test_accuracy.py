@@ -145,7 +145,7 @@ def test_workprecision_settings_from_config():
     full = stability_cases({**cfg["stability"], "case_set": "full"})
     huge = [c for c in full if c["group"] == "n_v_huge"]
     assert huge and all(c["timeout"] > cfg["stability"]["timeout"] for c in huge)
-    assert all("timeout" not in c for c in cases)
+    assert all(c["timeout"] == cfg["stability"]["timeout"] for c in cases)
     # every large disk of the full work-precision set gets the lean set, every setting valid
     from bcm.accuracy import cfg_for_disk
     large = [d for d in wp["disk_sets"]["full"] if d["n_v"] >= wp["large"]["min_n_v"]]

@@ -82,11 +82,7 @@ rule stability_case:
         "../envs/bcm.yaml"
     threads: 1
     resources:
-        runtime=lambda wc: int(
-            ACC_ST_CASES[wc.acc_case].get("timeout") or ACC_ST.get("timeout", 900)
-        )
-        // 60
-        + 5,
+        runtime=lambda wc: int(ACC_ST_CASES[wc.acc_case]["timeout"]) // 60 + 5,
         mem_mb=2000,
     params:
         mode="case",

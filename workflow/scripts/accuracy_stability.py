@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-sys.path.insert(0, str(Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__).resolve().parent))  # noqa: F821
-# the engine that runs is this project's bcm/ (the one hashed into the cache keys), not an installed one
-sys.path.insert(0, str(Path(sys.path[0]).parents[1]))
+_HERE = Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__).resolve().parent  # noqa: F821
+# the helpers next to this script, and this project's bcm/ (the sources hashed into the cache keys)
+# rather than whichever bcm is installed
+sys.path[:0] = [str(_HERE), str(_HERE.parents[1])]
 from accuracy_common import figure, fmt, log_to, markdown_table, run_with_timeout, save_figure, write_json, write_table  # noqa: E402
 
 from bcm.accuracy import run_stability_case  # noqa: E402
@@ -25,7 +26,7 @@ from bcm.accuracy import run_stability_case  # noqa: E402
 
 def run_case(case, cfg, out):
     kw = dict(energy_tol=cfg.get("energy_tol", 1e-2), overlap_tol=cfg.get("overlap_tol", 0.05), lp_tol=cfg.get("lp_tol", 0.01))
-    status, value, wall = run_with_timeout(run_stability_case, (case,), kw, timeout=float(case.get("timeout") or cfg.get("timeout", 900)))
+    status, value, wall = run_with_timeout(run_stability_case, (case,), kw, timeout=case["timeout"])
     if status == "ok":
         row = value
     else:

@@ -16,9 +16,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-sys.path.insert(0, str(Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__).resolve().parent))  # noqa: F821
-# the engine that runs is this project's bcm/ (the one hashed into the cache keys), not an installed one
-sys.path.insert(0, str(Path(sys.path[0]).parents[1]))
+_HERE = Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__).resolve().parent  # noqa: F821
+# the helpers next to this script, and this project's bcm/ (the sources hashed into the cache keys)
+# rather than whichever bcm is installed
+sys.path[:0] = [str(_HERE), str(_HERE.parents[1])]
 from accuracy_common import figure, fmt, log_to, markdown_table, save_figure, write_table  # noqa: E402
 
 from bcm.accuracy import choose_default, run_workprecision_disk  # noqa: E402
