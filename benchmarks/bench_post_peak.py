@@ -20,9 +20,9 @@ same machine; the sweep count is deterministic, the wall time is not).
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import sys
-import itertools
 import time
 
 import pandas as pd

@@ -22,7 +22,7 @@ _HERE = Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__
 sys.path[:0] = [str(_HERE), str(_HERE.parents[1])]
 from accuracy_common import figure, fmt, log_to, markdown_table, save_figure, write_table  # noqa: E402
 
-from bcm.accuracy import choose_default, run_workprecision_disk  # noqa: E402
+from bcm.accuracy import cfg_for_disk, choose_default, run_workprecision_disk  # noqa: E402
 
 FLOOR = 1e-5  # errors below this are drawn at the floor (log axes)
 KNOB_STYLE = {"tol": "C0", "load_step": "C1", "max_sweeps": "C2", "spring_period": "C4", "joint": "C5", "paper": "C3"}
@@ -104,10 +104,10 @@ def report(t: pd.DataFrame, cfg: dict, path):
     lines += [f"Disks: {t.disk.nunique()} ({', '.join(sorted(t.disk.unique()))}); base {cfg.get('base')}.",
               f"Reference: {cfg['reference']} (on top of the CrushParams defaults); refinement (next-tightest): {cfg['refinement']}."]
     if cfg.get("large"):
-        lg = cfg["large"]
-        lines += [f"Disks with n_v >= {lg['min_n_v']} run a lean set: reference {lg.get('reference', cfg['reference'])}, "
-                  f"refinement {lg.get('refinement', cfg['refinement'])}, knobs {lg.get('knobs', cfg['knobs'])}, "
-                  f"paper regime {sorted(lg.get('paper', cfg['paper']))}."]
+        nv = cfg["large"]["min_n_v"]
+        big = cfg_for_disk(cfg, {"n_v": nv})
+        lines += [f"Disks with n_v >= {nv} run a lean set: reference {big['reference']}, refinement {big['refinement']}, "
+                  f"knobs {big['knobs']}, paper regime {sorted(big['paper'])}."]
     lines += [""]
     ref = t[t.knob == "reference"][["disk", "status", "sigma_p_over_sigma_c", "sigma_p_over_lp", "nonconverged_steps", "wall_time"]]
     rf2 = t[t.knob == "refinement"].set_index("disk").rel_err_sigma_p
