@@ -329,7 +329,7 @@ def run_workprecision_disk(disk: dict, cfg: dict, *, log=print) -> tuple[pd.Data
     repeats. Errors are relative to the reference (same loading mode); paper
     settings in velocity mode are also compared with the spring reference for σp.
     """
-    cfg = cfg_for_disk(cfg, disk)
+    cfg = cfg_for_disk(cfg, disk)  # idempotent: the workflow passes it already resolved
     tess = make_disk(disk)
     base = dict(cfg.get("base", {}))
     lp = limit_load(tess, base.get("sigma_c", 1e7), base.get("mu_s", 0.3), base.get("platen_friction", 0.3))
@@ -398,8 +398,9 @@ def stability_cases(cfg: dict) -> list[dict]:
     sweep: {field: [values]}, disk_sweep: {field: [values]}}; a ``sweep`` or
     ``disk_sweep`` entry expands into one case per value (name suffixed).
     ``params`` are on top of ``cfg["base"]``. ``case_set: full`` appends
-    ``cfg["full_extra"]``. ``timeout`` (s): the case's own, else ``cfg["timeout"]``. A params entry ``dt_ref_sigma_c`` fixes the time step
-    to the automatic one at that σc (resolved when the case runs).
+    ``cfg["full_extra"]``. ``timeout`` (s): the case's own, else ``cfg["timeout"]``.
+    A params entry ``dt_ref_sigma_c`` fixes the time step to the automatic one at
+    that σc (resolved when the case runs).
     """
     base = dict(cfg.get("base", {}))
     out = []

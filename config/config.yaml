@@ -173,7 +173,8 @@ accuracy:
     # step) costs ~5 min at n_v = 200 and, at the measured n_v^1.7 cost of plain NLGS, well over an
     # hour per crush at n_v = 1000. There the reference is the accelerated solver one decade tighter
     # at half the load step; plain NLGS vs the accelerated solver at n_v = 1000 is in the
-    # benchmarks (same tolerance, same disk). No paper-regime runs (they are about n_v <= 200).
+    # benchmarks (same tolerance, on the lambda = 0.8 benchmark disk). No paper-regime runs (they
+    # are about n_v <= 200). Measured on the n_v = 1000, lambda = 0 disk: reference 60 min.
     large:
       min_n_v: 1000
       reference: {tol: 1.0e-8, load_step: 1.0e-3}
@@ -221,7 +222,7 @@ accuracy:
     full_extra:
       - {name: n_v_large, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [1000]}}
       # n_v = 4000: the first 300 steps (to 0.6 sigma_c, linear range) - stability, not sigma_p;
-      # a whole crush is ~1.5 h (cost n_v^1.9); 300 steps took > 900 s, hence its own timeout
+      # a whole crush is ~1.5 h (cost n_v^1.9); the 300 steps took 34.5 min, hence its own timeout
       - {name: n_v_huge, disk: {lam: 0.8, seed: 1}, disk_sweep: {n_v: [4000]}, params: {max_steps: 300}, timeout: 3600}
 
 # Speed report (`snakemake -c2 benchmarks` -> results/benchmarks.md, results/tables/benchmarks_cost.csv,
