@@ -53,9 +53,11 @@ localrules:
     aggregate_fig1,
     figure,
     summary,
+    run_cost,
 
 
 rule all:
     default_target: True
     input:
         rules.figures.input,
+        rules.run_cost.output,

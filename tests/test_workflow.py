@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -66,6 +67,11 @@ def test_chain_writes_every_figure_and_table(wf):
             assert (wf / p).stat().st_size > 0, p
     text = (wf / "results/summary.md").read_text()
     assert "| quantity | ours | interval | paper |" in text and "Weibull m" in text
+    # the cost table counts every crush of the plan once (39 in the smoke config), under the figures
+    cost = pd.read_csv(wf / "results/tables/run_cost.csv")
+    assert cost.crushes.sum() == 39 and set(cost.figure) <= set(FIGS) and (cost.cpu_hours > 0).all()
+    assert abs(cost.share.sum() - 1.0) < 1e-4  # written to 6 significant digits
+    assert "crushes," in (wf / "results/run_cost.md").read_text()
     assert float((wf / "smoke_wall_time.txt").read_text()) < 300
 
 

@@ -59,3 +59,21 @@ rule aggregate:
         needs=lambda w: AGG_NEEDS[w.fig],
     script:
         "../scripts/aggregate.py"
+
+
+# What the crushes cost, per figure: CPU time, longest crush, sweeps per step, cost exponent.
+rule run_cost:
+    input:
+        data=expand(
+            "results/aggregate/{fig}.parquet", fig=[f for f in FIGURES if f != "fig1"]
+        ),
+        script="workflow/scripts/run_cost.py",
+    output:
+        table="results/tables/run_cost.csv",
+        report="results/run_cost.md",
+    log:
+        "results/logs/run_cost.log",
+    conda:
+        "../envs/bcm.yaml"
+    script:
+        "../scripts/run_cost.py"
