@@ -30,13 +30,6 @@ rule summary:
         fig6="results/aggregate/fig6.parquet",
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/summary.py",
-        # the work-precision table when it has been made (`snakemake -c2 workprecision`):
-        # the summary then states where the paper's solver regime puts sigma_p
-        wp=lambda wc: (
-            ["results/tables/work_precision.csv"]
-            if os.path.exists("results/tables/work_precision.csv")
-            else []
-        ),
     output:
         "results/summary.md",
     log:
@@ -45,6 +38,11 @@ rule summary:
         "../envs/bcm.yaml"
     params:
         stats=config["stats"],
+        # Read when present (made by `snakemake -c2 workprecision`): the summary then states where
+        # the paper's solver regime puts sigma_p. A param, not an input, so that an outdated table
+        # never pulls the hour-long work-precision study into the default target; after
+        # rerunning that study, `snakemake -c2 --forcerun summary` updates the summary.
+        work_precision="results/tables/work_precision.csv",
     script:
         "../scripts/summary.py"
 
