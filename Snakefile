@@ -2,7 +2,7 @@
 #   snakemake -c2                                  # every figure, table and results/summary.md
 #   snakemake -c2 fig7                             # one figure
 #   snakemake -c2 --configfile config/smoke.yaml   # reduced run of the whole chain
-# See docs/workflow.md. The between-workflow cache is on by default (profiles/default).
+# See README.md ("Reproducing the paper's figures"). The between-workflow cache is on by default (profiles/default).
 import os
 import sys
 

@@ -156,7 +156,7 @@ class SolverSettings:
     def validate(self):
         _finite_number("solver.dt", self.dt, lo=0.0, lo_open=True)
         _finite_number("solver.theta", self.theta, lo=0.0, hi=1.0, lo_open=True)
-        _finite_number("solver.tol", self.tol, lo=0.0, lo_open=True)
+        _finite_number("solver.tol", self.tol, lo=0.0, hi=0.5, lo_open=True)  # a relative change: >= 1 stops at once
         _require(isinstance(self.max_sweeps, (int, np.integer)) and self.max_sweeps >= 1, f"solver.max_sweeps must be an integer >= 1, got {self.max_sweeps!r}")
         _require(isinstance(self.check_every, (int, np.integer)) and self.check_every >= 1, f"solver.check_every must be an integer >= 1, got {self.check_every!r}")
         _require(self.norm in ("bound", "quad"), f"solver.norm must be 'bound' or 'quad', got {self.norm!r}")

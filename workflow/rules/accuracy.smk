@@ -17,6 +17,9 @@ ACC_ENGINE = engine_sources("accuracy", "brazilian", "tessellation", "limit", "i
 ACC_WP_CFG = {k: v for k, v in ACC_WP.items() if k not in ("disk_sets", "disk_set")}
 
 
+check_accuracy_settings(ACC_WP_DISKS, ACC_WP_CFG, ACC_ST_CASES)
+
+
 wildcard_constraints:
     acc_disk="|".join(re.escape(k) for k in ACC_WP_DISKS) or "NONE",
     acc_case="|".join(re.escape(k) for k in ACC_ST_CASES) or "NONE",

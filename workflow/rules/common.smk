@@ -1,5 +1,5 @@
 # Planning: turn the validated config into the tessellations and crushes every figure needs.
-# Every simulation determinant ends up in a rule's params: (see docs/workflow.md, "Caching").
+# Every simulation determinant ends up in a rule's params: (README, "Caching, and forcing a recompute").
 import ast
 import hashlib
 import os
@@ -86,6 +86,13 @@ def tess_id(lam, seed, n_v=None, d0=None, d=None):
 
 
 def run_id(tid, fig, snapshots=False, **over):
+    swept = set(over) & set(config[fig].get("crush", {}))
+    if swept:
+        k = sorted(swept)[0]
+        raise ValueError(
+            f"config key {fig}.crush.{k}: {fig} sweeps {k} ({fig}.{k}); "
+            f"remove it from {fig}.crush, where it would be ignored"
+        )
     crush = dict(CRUSH_DEFAULTS)
     crush.update(config["crush"])
     crush.update(config[fig].get("crush", {}))
@@ -149,9 +156,6 @@ def _plan():
             )
 
 
-_plan()
-
-
 def tess_params(wildcards):
     return {**TESS[wildcards.tess], "versions": VERSIONS}
 
@@ -171,3 +175,51 @@ def crush_prefix(rid):
 
 def fig_run_files(fig, ext):
     return [f"{crush_prefix(r['run'])}.{ext}" for r in FIG_RUNS[fig]]
+
+
+def strict_integers(cfg, schema_path):
+    """JSON Schema counts 1.0e+5 as an integer, but the engine does not: reject a float where the
+    schema asks for an integer, naming the key, before any job runs."""
+    import jsonschema
+    import yaml
+
+    with open(schema_path) as f:
+        schema = yaml.safe_load(f)
+    base = jsonschema.Draft202012Validator
+    checker = base.TYPE_CHECKER.redefine(
+        "integer", lambda _, x: isinstance(x, int) and not isinstance(x, bool)
+    )
+    strict = jsonschema.validators.extend(base, type_checker=checker)
+    for err in strict(schema).iter_errors(cfg):
+        key = ".".join(str(p) for p in err.absolute_path) or "(top level)"
+        raise ValueError(
+            f"config key {key}: {err.message} (write integers without a decimal point)"
+        )
+
+
+def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
+    """Build every work-precision setting and stability case's CrushParams now: a misspelt field
+    or a bad value is one error naming it before any job, not an error row hours into a run.
+    """
+    from bcm.accuracy import cfg_for_disk, make_params, workprecision_settings
+
+    checks = []
+    for label, disk in wp_disks.items():
+        cfg = cfg_for_disk(wp_cfg, disk)
+        for st in workprecision_settings(cfg):
+            where = f"accuracy.workprecision ({st.knob}: {st.value}, disk {label})"
+            checks.append((where, cfg.get("base"), st.overrides))
+    for case in st_cases.values():
+        params = {k: v for k, v in case["params"].items() if k != "dt_ref_sigma_c"}
+        checks.append((f"accuracy.stability.cases ({case['name']})", params, None))
+    for where, base, over in checks:
+        try:
+            make_params(base, over).validate()
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"config key {where}: {exc}") from None
+
+
+strict_integers(
+    config, os.path.join(workflow.basedir, "workflow/schemas/config.schema.yaml")
+)
+_plan()

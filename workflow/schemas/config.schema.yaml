@@ -26,13 +26,15 @@ $defs:
     type: object
     additionalProperties: false
     required: [name, disk]
+    not: {required: [sweep, disk_sweep]}  # one sweep per case
     properties:
       name: {type: string, pattern: "^[A-Za-z0-9_]+$"}
       disk: {$ref: "#/$defs/acc_disk"}
       params: {type: object}
       pre_broken: {type: integer, minimum: 0}
-      sweep: {type: object, additionalProperties: {type: array, minItems: 1}}
-      disk_sweep: {type: object, additionalProperties: {type: array, minItems: 1}}
+      sweep: {type: object, minProperties: 1, maxProperties: 1, additionalProperties: {type: array, minItems: 1}}
+      disk_sweep: {type: object, minProperties: 1, maxProperties: 1, additionalProperties: {type: array, minItems: 1}}
+      limit: {type: boolean}
       timeout: {type: number, exclusiveMinimum: 0}
   crush:
     description: fields of bcm.brazilian.CrushParams (snapshots is set by the workflow)
@@ -51,9 +53,9 @@ $defs:
       dt: {oneOf: [{type: "null"}, {$ref: "#/$defs/pos"}]}
       dt_factor: {$ref: "#/$defs/pos"}
       break_velocity_factor: {$ref: "#/$defs/pos"}
-      tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      tol: {type: number, exclusiveMinimum: 0, maximum: 0.5}
       norm: {enum: [quad, bound]}
-      relax: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
+      relax: {type: number, exclusiveMinimum: 0, maximum: 1.99}
       order: {enum: [interleaved, sorted]}
       accel: {enum: [none, nncg]}
       max_sweeps: {type: integer, minimum: 1}
@@ -133,7 +135,7 @@ properties:
           full_extra: {type: array, items: {$ref: "#/$defs/acc_case"}}
   d: {$ref: "#/$defs/pos"}
   pole: {enum: [flat, vertex]}
-  boundary_sides: {oneOf: [{type: "null"}, {type: integer, minimum: 3}]}
+  boundary_sides: {oneOf: [{type: "null"}, {type: integer, minimum: 8, multipleOf: 2}]}
   crush: {$ref: "#/$defs/crush"}
   stats:
     type: object
