@@ -77,12 +77,14 @@ def test_peak_below_limit_analysis_bound(mu, seed):
 
 
 def test_peak_converges_under_refinement(disk40):
-    """Tolerance 1e-6 → 1e-7 and load step 2e-3 → 1e-3 move σp by less than 1 %."""
-    base = crush(disk40, CrushParams(mu_s=0.0)).summary["sigma_p"]
+    """Tolerance 1e-6 → 1e-7 (at load step 1e-3) moves σp by less than 1 %, and load step
+    2e-3 → 1e-3 (at tol 1e-7, the default) by less than 0.5 %."""
     fine = crush(disk40, CrushParams(mu_s=0.0, tol=1e-7, load_step=1e-3)).summary["sigma_p"]
-    half = crush(disk40, CrushParams(mu_s=0.0, load_step=1e-3)).summary["sigma_p"]
-    assert abs(base / fine - 1) < 0.01, (base, fine)
-    assert abs(half / fine - 1) < 0.005, (half, fine)
+    loose = crush(disk40, CrushParams(mu_s=0.0, tol=1e-6, load_step=1e-3)).summary["sigma_p"]
+    coarse = crush(disk40, CrushParams(mu_s=0.0, tol=1e-7, load_step=2e-3)).summary["sigma_p"]
+    assert len({fine, loose, coarse}) == 3  # three different runs, not one setting compared with itself
+    assert abs(loose / fine - 1) < 0.01, (loose, fine)
+    assert abs(coarse / fine - 1) < 0.005, (coarse, fine)
 
 
 def test_peak_insensitive_to_spring_stiffness_and_break_velocity(disk40):
@@ -217,6 +219,7 @@ def test_velocity_mode_runs(disk40):
         (dict(load_step=0.0), "load_step"),
         (dict(density=-5.0), "density"),
         (dict(tol=0.0), "tol"),
+        (dict(tol=5.0), "tol"),  # a relative change of 5 would end every step at its first check
         (dict(max_sweeps=0), "max_sweeps"),
         (dict(norm="l2"), "norm"),
         (dict(accel="cg"), "accel"),

@@ -78,8 +78,9 @@ def check_invariants(t: Tessellation, n_v: int, lam: float) -> None:
     assert abs(np.sum(np.hypot(*(v[nxt] - v)[onb].T)) - perimeter) <= 1e-12 * perimeter
     assert np.array_equal(t.is_rim, np.bincount(cell[onb], minlength=t.n_cells) > 0)
 
-    assert t.params["n_short_sides"] == np.count_nonzero(s.length < 0.05 * d0)
-    assert t.params["min_side_over_d0"] == s.length.min() / d0
+    if "n_short_sides" in t.params:  # reported by generate(): must agree with the sides themselves
+        assert t.params["n_short_sides"] == np.count_nonzero(s.length < 0.05 * d0)
+        assert t.params["min_side_over_d0"] == s.length.min() / d0
     centroid = (areas[:, None] * t.centroids()).sum(axis=0) / S
     assert np.all(np.abs(centroid) < 1e-12 * d)
 
@@ -226,6 +227,4 @@ def test_cocircular_lattice_seeds_merge_consistently():
     assert n_merged > 0
     t = Tessellation(vertices=vertices, cell_start=cell_start, seeds=P, boundary=B,
                      params=dict(d=D, d0=h))
-    t.params.update(n_short_sides=int(np.count_nonzero(t.sides.length < 0.05 * h)),
-                    min_side_over_d0=t.sides.length.min() / h)
     check_invariants(t, len(P), 0.99)

@@ -157,15 +157,35 @@ def test_bad_config_fails_before_any_job_naming_the_key(wf, overlay, key):
     assert "rule crush" not in out and "Job stats" not in out
 
 
+@pytest.mark.parametrize("overlay, key", [("crush: {max_sweeps: 1.0e+5}\n", "crush.max_sweeps"),
+                                          ("fig6: {samples: 3.0}\n", "fig6.samples"),
+                                          ("fig6: {crush: {mu_s: 0.5}}\n", "fig6.crush.mu_s"),
+                                          ("accuracy: {workprecision: {knobs: {load_stepp: [1.0e-3]}}}\n",
+                                           "accuracy.workprecision (load_stepp")])
+def test_float_integer_or_shadowed_key_fails_before_any_job(wf, overlay, key):
+    """JSON Schema accepts 1.0e+5 as an integer, a figure's crush block may set the value that
+    figure sweeps, and the accuracy settings are free-form CrushParams fields: all are stopped at
+    planning with the key named, not left to fail in (or be silently ignored by) the jobs."""
+    (wf / "bad.yaml").write_text(overlay)
+    rc, out = smk(wf, "-n", "-c2", "--configfile", "config/smoke.yaml", "bad.yaml", check=False)
+    assert rc != 0
+    assert f"config key {key}" in out
+    assert "rule crush" not in out and "Job stats" not in out
+
+
 def test_full_config_plans_every_figure(wf):
     rc, out = smk(wf, "-n", "-c2", "--cache", "--config", "unused=1", check=False)  # unknown key -> error
     assert rc != 0 and "unused" in out
-    counts, out = plan(wf, "--configfile", "config/config.yaml")
-    assert "Job stats" in out
-    _, out = smk(wf, "-n", "-c2")
+    wp = wf / "results/tables/work_precision.csv"
+    wp.write_text("")  # an (outdated) work-precision table: read by the summary, never rebuilt for it
+    try:
+        _, out = smk(wf, "-n", "-c2")
+    finally:
+        wp.unlink()
     for f in FIGS:
         assert f"results/figures/{f}.pdf" in out
-    assert "results/summary.md" in out
+    assert "results/summary.md" in out and "results/run_cost.md" in out
+    assert "workprecision" not in out
     assert re.search(r"^crush\s+522$", out, re.M)
 
 
@@ -181,7 +201,6 @@ def test_lint_and_snakefmt():
 
 def test_slurm_profile_dry_runs(wf):
     pytest.importorskip("snakemake_executor_plugin_slurm")
-    _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm", *SMOKE)
-    assert "Nothing to be done" in out or "Job stats" in out
+    smk(wf, "-n", "--workflow-profile", "profiles/slurm", *SMOKE)  # raises unless the dry run succeeds
     _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm")
     assert re.search(r"^crush\s+522$", out, re.M)
