@@ -1,5 +1,5 @@
 # SLURM: pip install snakemake-executor-plugin-slurm
-#   export SNAKEMAKE_OUTPUT_CACHE=/shared/fs/bcm-cache   # visible from every node (see docs/workflow.md)
+#   export SNAKEMAKE_OUTPUT_CACHE=/shared/fs/bcm-cache   # visible from every node (README, "SLURM")
 #   snakemake --workflow-profile profiles/slurm
 executor: slurm
 jobs: 100
@@ -10,7 +10,7 @@ latency-wait: 60
 rerun-incomplete: true
 printshellcmds: true
 default-resources:
-  # slurm_account: myaccount     # set yours (or pass --default-resources slurm_account=...)
+  # slurm_account: myaccount     # set yours here: --default-resources on the command line replaces this whole block
   # slurm_partition: compute
   runtime: 60          # minutes
   mem_mb: 2000
