@@ -20,7 +20,7 @@ Loading (``loading``):
   platen force grows by ``load_step`` × σc d per step. The peak is then the
   spring force at which the cells first form a mechanism, independent of the
   solver's sweep cap once converged. Measured at tol 1e-7 (work-precision
-  set): period 20 / 80 moves σp by −1.2 … +0.3 %; platen mass × 100 or
+  set): period 20 / 80 moves σp by −1.1 … +0.3 % / +0.08 … +0.50 %; platen mass × 100 or
   × 0.01 moves it by < 0.2 % (n_v = 40, μs = 0.3).
 * ``"velocity"``: the paper's plain mode — the top platen moves down by
   ``strain_step`` × d per step. With rigid cells the force is whatever the
@@ -72,12 +72,12 @@ class CrushParams:
     dt: float | None = None  # s; default dt_factor · d0 · sqrt(density/σc)
     dt_factor: float = 0.01
     break_velocity_factor: float = 0.3  # break speed / driver speed
-    tol: float = 1e-7  # Quad norm; 1e-6 is 2-7 % low on n_v >= 200 disks (README, Accuracy and cost)
+    tol: float = 1e-7  # Quad norm; 1e-6 is up to 2.3 % off on the work-precision disks (README, Accuracy and cost)
     norm: str = "quad"
     relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
     order: str = "interleaved"  # NLGS contact order: "interleaved" | "sorted"
-    # "nncg" (default): conjugate-gradient acceleration of the NLGS sweeps, 1.7-2.8x fewer
-    # sweeps and 1.6-2.2x less wall time at the same tolerance (README, Speed); "none": plain NLGS, the paper's.
+    # "nncg" (default): conjugate-gradient acceleration of the NLGS sweeps, 2.0-3.3x less wall time
+    # than plain NLGS at the same tolerance for n_v = 100-1000 (README, Speed); "none": plain NLGS, the paper's.
     accel: str = "nncg"
     max_sweeps: int = 400000  # the break-up steps need up to ~1.5e5 sweeps at n_v = 200
     check_every: int = 10
