@@ -33,7 +33,9 @@ work-precision references (λ = 0.8 s1: 3.319, s2: 2.349; λ = 0 s1: 1.434):
   the active-set rounds oscillate (violation 1e-5 … 1e-1 after 8 rounds), most solves are undone
   and the step falls back to sweeps;
 * λ = 0.8 s1: 3.3238 (+0.14 %), 51 s against NNCG's 17 s; λ = 0 s1: 1.4119 (−1.5 %) against
-  NNCG's 1.4377 (+0.26 %); λ = 0.8 s2: 2.4147 (+2.8 %) against NNCG's −1.3 %;
+  NNCG's 1.4377 (+0.26 %), 58 s against 68 s; with an earlier version (one active-set round per
+  solve, no retry after an undone solve) λ = 0 s1 gave 1.4249 (−0.6 %) and λ = 0.8 s2 2.4147
+  (+2.8 %, NNCG −1.3 %);
 * so the hyperstatic self-stress the solver picks moves σp by up to 1.5 % on a disk where every
   NLGS variant agrees to 0.3 %: a different solver is a different load path, and "the same
   converged answer" has to be shown disk by disk, not assumed.
