@@ -134,11 +134,7 @@ class Probe:
                 sim.n_components = sim._components()
                 sim.detect_polygons = True
             info = probe._orig(sim)
-            ne = sim.ne
-            gap = sim.gap[:ne]
-            valid = (np.arange(2)[None, :] < sim.npts[:ne, None]) & (sim.bond_of[:ne, None] < 0)
-            ov = float(np.max(np.where(valid, -gap, 0.0), initial=0.0))
-            probe.max_overlap.append(max(ov, 0.0))
+            probe.max_overlap.append(sim.max_overlap())
             cells = np.asarray(sim.polys)
             im = sim.inv_m0[cells]
             m = np.where(im > 0, 1.0 / np.where(im > 0, im, 1.0), 0.0)

@@ -329,7 +329,8 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
             sigma_spring=f_spring / d, broken=int(np.sum(~sim.bond_intact)), broken_now=info.n_broken_now,
             components=sim.n_components, sweeps=info.sweeps, residual=info.residual,
             error_estimate=info.error_estimate, converged=info.converged, capped=capped_from is not None,
-            contacts=info.n_elements, kinetic_energy=sim.kinetic_energy(), work=st.work, wall_time=info.wall_time,
+            contacts=info.n_elements, overlap=sim.max_overlap(), kinetic_energy=sim.kinetic_energy(), work=st.work,
+            wall_time=info.wall_time,
         )
         st.rows.append(row)
         if params.snapshots:
@@ -406,6 +407,8 @@ def _summary(tess, params, k, sim, series, peak_step, status, wall):
         max_error_estimate_to_peak=float(pre.error_estimate.replace(np.inf, np.nan).max()) if len(pre) else float("nan"),
         error_estimate_at_peak=float(peak.error_estimate) if peak is not None else float("nan"),
         max_kinetic_energy=float(series.kinetic_energy.max()),
+        # rigid contacts: overlap of unbonded contacts beyond round-off means too large a time step
+        max_overlap_over_d0=float(series.overlap.max() / k["d0"]) if len(series) else 0.0,
         wall_time=float(wall),
         solve_time=float(series.wall_time.sum()),
         n_cells=int(tess.n_cells),

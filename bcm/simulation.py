@@ -358,6 +358,14 @@ class Simulation:
         sel = self.ea[: self.ne] == w
         return P[sel].sum(axis=(0, 1)) / self.s.dt
 
+    def max_overlap(self) -> float:
+        """Largest interpenetration (m, >= 0) of the unbonded contacts of the last step, at its
+        predicted configuration: a rigid-contact state should have none beyond round-off and
+        the gap allowance, so a growing value means the time step is too large."""
+        ne = self.ne
+        valid = (np.arange(2)[None, :] < self.npts[:ne, None]) & (self.bond_of[:ne, None] < 0)
+        return max(float(np.max(np.where(valid, -self.gap[:ne], 0.0), initial=0.0)), 0.0)
+
     def kinetic_energy(self) -> float:
         m = np.where(self.inv_m0 > 0, 1.0 / np.where(self.inv_m0 > 0, self.inv_m0, 1.0), 0.0)
         return 0.5 * float(np.sum(m * self.vel**2))

@@ -232,3 +232,12 @@ def test_velocity_mode_runs(disk40):
 def test_bad_crush_parameters(disk40, kw, field):
     with pytest.raises(InputError, match=field):
         crush(disk40, CrushParams(**kw))
+
+
+def test_summary_reports_the_largest_overlap(crush50):
+    """Every run records the largest interpenetration of its unbonded contacts (a time-step check):
+    the summary's value is the series' maximum, and at the default step it is round-off sized."""
+    s = crush50.summary
+    assert s["broken_bonds"] > 0  # the run had unbonded contacts to measure
+    assert s["max_overlap_over_d0"] == crush50.series.overlap.max() / s["derived"]["d0"]
+    assert 0.0 <= s["max_overlap_over_d0"] < 1e-4
