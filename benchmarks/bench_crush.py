@@ -1,17 +1,20 @@
 """Cost of one crush against n_v, at the production defaults and for the plain-NLGS baseline.
 
-For each n_v (one tessellation, λ = 0.8, μs = 0.3, seed 1): wall time, steps,
-sweeps per step and σp of a crush at the defaults (NNCG-accelerated NLGS,
-post-peak sweep cap as in config/config.yaml) and, up to ``--baseline-max-nv``,
-of the plain-NLGS baseline (``accel="none"``, no cap), measured in the same
-run so their ratio is meaningful on a shared machine. For the n_v listed in
+For each n_v and λ (one tessellation each, μs = 0.3, seed 1): wall time, steps,
+sweeps per step and σp of a crush at the defaults (with ``--config``: the paper
+workflow's ``crush:`` block, i.e. NNCG-accelerated NLGS, its sweep cap and
+post-peak cap) and, on the first λ up to ``--baseline-max-nv``, of the
+plain-NLGS baseline (``accel="none"``, no post-peak cap), measured in the same
+run so their ratio is meaningful on a shared machine (``--jobs 2``: two crushes
+at a time, largest first, so both cores carry the same load throughout). For the n_v listed in
 ``--reference-nv`` a tighter run (tolerance ÷ 10, same accelerated solver)
 gives the σp error of the defaults. A log–log least-squares fit gives the
 cost exponent of the defaults (wall ∝ n_v^a). Also measures the NLGS kernel
 (ns per contact update, bench_sweep.py).
 
-    python benchmarks/bench_crush.py [--nv 50 100 200 500 1000] [--baseline-max-nv 1000]
-        [--reference-nv 500 1000] [--md FILE] [--csv FILE] [--fig STEM]
+    python benchmarks/bench_crush.py [--nv 50 100 200 500 1000] [--lam 0.8 0.0] [--jobs 2]
+        [--other-lam-max-nv 1000] [--baseline-max-nv 1000] [--reference-nv 500 1000] [--config config/config.yaml]
+        [--md FILE] [--csv FILE] [--fig STEM]
 
 ``--md``/``--csv``/``--fig`` write the report, the table and the plot
 (STEM.png, STEM.pdf), each to a temporary name, then renamed
@@ -39,25 +42,47 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_sweep  # noqa: E402
 
 DEFAULTS = dict(mu_s=0.3, accel="nncg", post_peak_sweeps=2000)
-BASELINE = dict(mu_s=0.3, accel="none", post_peak_sweeps=None)
+# the plain-NLGS baseline: the paper's method, same tolerance, no acceleration, no post-peak cap
+BASELINE_OVERRIDES = dict(accel="none", post_peak_sweeps=None)
+# runs that do not fail stop here (sigma_c d): the benchmark disks all fail well below it
+MAX_STRESS_RATIO = 10.0
 
 
-def one(tess, kw, label, nv, log):
+def production_settings(config: dict | None) -> dict:
+    """The defaults of the paper workflow's crushes (config ``crush:`` block), mu_s = 0.3.
+
+    Without a config, the built-in DEFAULTS (CrushParams defaults + NNCG + post-peak cap)."""
+    if config is None:
+        return dict(DEFAULTS)
+    kw = {k: v for k, v in config["crush"].items() if k in CrushParams.names()}
+    kw.update(mu_s=0.3)
+    return kw
+
+
+def one(task):
+    """One timed crush; ``task`` = (n_v, lam, label, kwargs). Runs in a worker process."""
+    nv, lam, label, kw = task
+    tess = generate(0.01, n_v=nv, lam=lam, seed=1)
+    kw = dict(kw, max_stress_ratio=MAX_STRESS_RATIO)
     t = time.perf_counter()
-    res = crush(tess, CrushParams(max_stress_ratio=10.0, **kw))
+    res = crush(tess, CrushParams(**kw))
     wall = time.perf_counter() - t
     s = res.summary
     se = res.series
     pre = se[se.step <= s["peak_step"]]
     row = dict(
-        n_v=nv, n_cells=s["n_cells"], run=label, status=s["status"], sigma_p_over_sigma_c=s["sigma_p_over_sigma_c"],
+        n_v=nv, lam=lam, n_cells=s["n_cells"], run=label, status=s["status"], sigma_p_over_sigma_c=s["sigma_p_over_sigma_c"],
         wall_time=wall, steps=s["n_steps"], total_sweeps=s["total_sweeps"], sweeps_per_step=s["total_sweeps"] / max(1, s["n_steps"]),
         sweeps_per_step_to_peak=float(pre.sweeps.mean()) if len(pre) else float("nan"),
         nonconverged_steps_to_peak=s["nonconverged_steps_to_peak"], post_peak_capped_steps=s["post_peak_capped_steps"],
     )
-    log(f"  n_v={nv:5d} {label:9s}: {row['status']:10s} sigma_p/sigma_c={row['sigma_p_over_sigma_c']:.4f}  "
-        f"{wall:8.1f} s  {row['steps']} steps  {row['sweeps_per_step']:.0f} sweeps/step")
     return row
+
+
+def _fmt(row):
+    return (f"  n_v={row['n_v']:5d} lam={row['lam']:.1f} {row['run']:9s}: {row['status']:10s} "
+            f"sigma_p/sigma_c={row['sigma_p_over_sigma_c']:.4f}  {row['wall_time']:8.1f} s  {row['steps']} steps  "
+            f"{row['sweeps_per_step']:.0f} sweeps/step")
 
 
 def fit_exponent(nv, wall):
@@ -67,15 +92,46 @@ def fit_exponent(nv, wall):
     return float(np.polyfit(x, y, 1)[0])
 
 
-def run(nvs, baseline_max_nv, reference_nv, log=print):
-    rows = []
-    for nv in nvs:
-        tess = generate(0.01, n_v=nv, lam=0.8, seed=1)
-        rows.append(one(tess, DEFAULTS, "default", nv, log))
-        if nv <= baseline_max_nv:
-            rows.append(one(tess, BASELINE, "baseline", nv, log))
-        if nv in reference_nv:
-            rows.append(one(tess, dict(DEFAULTS, tol=CrushParams().tol / 10), "reference", nv, log))
+def plan_tasks(nvs, lams, baseline_max_nv, reference_nv, settings, other_lam_max_nv=None):
+    """The crushes to time. Baseline and reference runs only on the first lambda (the benchmark
+    disk); the other lambdas get the production settings only, up to ``other_lam_max_nv``, for
+    their cost curves and the price."""
+    tasks = []
+    for i, lam in enumerate(lams):
+        for nv in nvs:
+            if i > 0 and other_lam_max_nv is not None and nv > other_lam_max_nv:
+                continue
+            tasks.append((nv, lam, "default", settings))
+            if i == 0 and nv <= baseline_max_nv:
+                tasks.append((nv, lam, "baseline", dict(settings, **BASELINE_OVERRIDES)))
+            if i == 0 and nv in reference_nv:
+                tasks.append((nv, lam, "reference", dict(settings, tol=settings.get("tol", CrushParams().tol) / 10)))
+    return tasks
+
+
+def run(nvs, baseline_max_nv, reference_nv, log=print, lams=(0.8,), settings=None, jobs=1, other_lam_max_nv=None):
+    """Time every planned crush, ``jobs`` at a time (one process each, largest first so the two
+    cores stay busy to the end); rows come back in plan order whatever order they finish in."""
+    settings = dict(DEFAULTS) if settings is None else settings
+    tasks = plan_tasks(nvs, lams, baseline_max_nv, set(reference_nv), settings, other_lam_max_nv)
+    if jobs <= 1:
+        rows = []
+        for task in tasks:
+            rows.append(one(task))
+            log(_fmt(rows[-1]))
+        return pd.DataFrame(rows)
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    cost = {"baseline": 2.5, "reference": 2.0, "default": 1.0}
+    order = sorted(range(len(tasks)), key=lambda i: -(tasks[i][0] ** 1.9) * cost[tasks[i][2]] * (3.0 if tasks[i][1] < 0.4 else 1.0))
+    rows = [None] * len(tasks)
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+        futures = {ex.submit(one, tasks[i]): i for i in order}
+        for n, fut in enumerate(as_completed(futures), 1):
+            i = futures[fut]
+            rows[i] = fut.result()
+            log(f"[{n}/{len(tasks)}]" + _fmt(rows[i]))
     return pd.DataFrame(rows)
 
 
@@ -92,33 +148,39 @@ def plot(table, path_stem):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(4.5, 3.4))
-    for label, marker in (("default", "o"), ("baseline", "s")):
-        t = table[(table.run == label) & (table.status == "failed")]
-        if len(t):
-            a = fit_exponent(t.n_v, t.wall_time)
-            ax.loglog(t.n_v, t.wall_time, marker + "-", label=f"{label} (slope {a:.2f})")
-    d = table[(table.run == "default") & (table.status == "failed")]
+    for lam in sorted(table.lam.unique(), reverse=True):
+        for label, marker in (("default", "o"), ("baseline", "s")):
+            t = table[(table.run == label) & (table.status == "failed") & (table.lam == lam)]
+            if len(t):
+                a = fit_exponent(t.n_v, t.wall_time)
+                ax.loglog(t.n_v, t.wall_time, marker + ("-" if lam >= 0.4 else "--"), label=f"{label}, λ = {lam:g} (slope {a:.2f})")
+    d = table[(table.run == "default") & (table.status == "failed") & (table.lam == table.lam.iloc[0])]
     if len(d) >= 2:  # goal line through the first default point
         nv = d.n_v.to_numpy(float)
         ax.loglog(nv, d.wall_time.iloc[0] * (nv / nv[0]) ** 1.5, "k:", lw=0.8, label=r"$\propto n_v^{1.5}$ (goal)")
     ax.set_xlabel(r"$n_v$ (cells)")
     ax.set_ylabel("wall time of one crush (s)")
-    ax.legend(fontsize=7, frameon=False)
+    ax.legend(fontsize=6, frameon=False)
     fig.tight_layout()
     for ext in ("png", "pdf"):
         _atomic(f"{path_stem}.{ext}", lambda p, e=ext: fig.savefig(p, dpi=200, format=e))
     plt.close(fig)
 
 
-def markdown(table, kernel):
-    d = table[table.run == "default"].set_index("n_v")
-    b = table[table.run == "baseline"].set_index("n_v")
-    r = table[table.run == "reference"].set_index("n_v")
+def _settings_text(settings):
+    keys = ("accel", "tol", "load_step", "max_sweeps", "post_peak_sweeps")
+    base = CrushParams()
+    return ", ".join(f"{k} {settings.get(k, getattr(base, k))}" for k in keys)
+
+
+def markdown(table, kernel, settings=None, jobs=1):
+    settings = dict(DEFAULTS) if settings is None else settings
     lines = [
         "# Benchmarks",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
-        "one process, measured in one run (ratios are what carry over).",
+        f"{jobs} crush{'es' if jobs > 1 else ''} at a time, one process each, all measured in this one run "
+        "(ratios are what carry over).",
         "",
         "## NLGS kernel",
         "",
@@ -126,79 +188,116 @@ def markdown(table, kernel):
         f"{kernel['ns_element']:.1f} ns per element update = {kernel['ns_point']:.1f} ns per contact point "
         f"(interleaved order); body-sorted order {kernel['ns_point_sorted']:.1f} ns per point.",
         "",
-        "## One crush against n_v (λ = 0.8, μs = 0.3, seed 1)",
+        "## One crush against n_v (μs = 0.3, seed 1, d = 1 cm)",
         "",
-        f"default = NNCG-accelerated NLGS, tol {CrushParams().tol:g}, post-peak sweep cap "
-        f"{DEFAULTS['post_peak_sweeps']}; baseline = plain NLGS, same tolerance, no cap; reference = default at "
-        f"tol {CrushParams().tol / 10:g} (σp error of the default against it). Runs stop as no_failure at 10 σc.",
+        f"default = the paper workflow's crush settings ({_settings_text(settings)}); baseline = plain NLGS, "
+        f"same tolerance, no post-peak cap; reference = default at tolerance ÷ 10 (σp error of the default "
+        f"against it). Baseline and reference on the first λ only. Runs stop as no_failure at {MAX_STRESS_RATIO:g} σc.",
         "",
-        "| n_v | status | σp/σc | wall (s) | steps | sweeps/step | baseline wall (s) | baseline sweeps/step | speed-up | σp error vs reference |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| λ | n_v | status | σp/σc | wall (s) | steps | sweeps/step | to peak | baseline wall (s) | baseline sweeps/step | speed-up | σp error vs reference |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for nv, row in d.iterrows():
-        bw = b.wall_time.get(nv, float("nan"))
-        bs = b.sweeps_per_step.get(nv, float("nan"))
-        ref = r.sigma_p_over_sigma_c.get(nv, float("nan"))
-        err = row.sigma_p_over_sigma_c / ref - 1 if math.isfinite(ref) else float("nan")
-        lines.append(
-            f"| {nv} | {row.status} | {row.sigma_p_over_sigma_c:.4f} | {row.wall_time:.1f} | {row.steps} | "
-            f"{row.sweeps_per_step:.0f} | {bw:.1f} | {bs:.0f} | {bw / row.wall_time:.2f} | "
-            + (f"{100 * err:+.2f} %" if math.isfinite(err) else "–") + " |"
-        )
-    df, bf = d[d.status == "failed"], b[b.status == "failed"] if len(b) else b
-    a_d = fit_exponent(df.index, df.wall_time)
-    a_b = fit_exponent(bf.index, bf.wall_time) if len(bf) else float("nan")
+    fits = []
+    for lam in table.lam.unique():
+        t = table[table.lam == lam]
+        d = t[t.run == "default"].set_index("n_v")
+        b = t[t.run == "baseline"].set_index("n_v")
+        r = t[t.run == "reference"].set_index("n_v")
+        for nv, row in d.iterrows():
+            bw = b.wall_time.get(nv, float("nan"))
+            bs = b.sweeps_per_step.get(nv, float("nan"))
+            ref = r.sigma_p_over_sigma_c.get(nv, float("nan"))
+            err = row.sigma_p_over_sigma_c / ref - 1 if math.isfinite(ref) else float("nan")
+            nan = "–"
+            lines.append(
+                f"| {lam:g} | {nv} | {row.status} | {row.sigma_p_over_sigma_c:.4f} | {row.wall_time:.1f} | {row.steps} | "
+                f"{row.sweeps_per_step:.0f} | {row.sweeps_per_step_to_peak:.0f} | "
+                + (f"{bw:.1f} | {bs:.0f} | {bw / row.wall_time:.2f}" if math.isfinite(bw) else f"{nan} | {nan} | {nan}")
+                + " | " + (f"{100 * err:+.2f} %" if math.isfinite(err) else nan) + " |"
+            )
+        df, bf = d[d.status == "failed"], b[b.status == "failed"] if len(b) else b
+        a_d = fit_exponent(df.index, df.wall_time)
+        a_b = fit_exponent(bf.index, bf.wall_time) if len(bf) else float("nan")
+        fits.append(f"- λ = {lam:g} (n_v = {', '.join(str(v) for v in df.index)}): default a = {a_d:.2f}"
+                    + (f", baseline a = {a_b:.2f}" if math.isfinite(a_b) else ""))
     lines += [
         "",
-        f"Fitted cost exponent (wall ∝ n_v^a, least squares in log–log over the runs that failed, "
-        f"n_v = {', '.join(str(v) for v in df.index)}): default a = {a_d:.2f}, baseline a = {a_b:.2f} "
-        "(goal ≤ 1.5). Plot: cost_vs_nv.png.",
+        "Fitted cost exponent (wall ∝ n_v^a, least squares in log–log over the runs that failed; goal ≤ 1.5; "
+        "plot: cost_vs_nv.png):",
+        "",
+        *fits,
         "",
     ]
     return "\n".join(lines)
 
 
+def _lam_of(config, fig):
+    return config[fig].get("lam", config.get("lam", 0.8))
+
+
 def planned_crushes(config: dict) -> pd.DataFrame:
-    """Crushes of the paper figures in a workflow config: one row per crush (figure, n_v, mu_s).
+    """Crushes of the paper figures in a workflow config: one row per crush (figure, n_v, lam, mu_s).
 
     Fig 9 gives d and d0: n_v = round(S / d0²) with S ≈ π d²/4."""
     rows = []
 
-    def add(fig, nv, n, mu=None):
+    def add(fig, nv, n, lam, mu=None):
         mu = config[fig].get("crush", {}).get("mu_s", config["crush"].get("mu_s")) if mu is None else mu
-        rows.extend([dict(figure=fig, n_v=int(nv), mu_s=float(mu))] * int(n))
+        rows.extend([dict(figure=fig, n_v=int(nv), lam=float(lam), mu_s=float(mu))] * int(n))
 
-    add("fig4", config["fig4"]["n_v"], len(config["fig4"]["lam"]))
-    add("fig5", config["fig5"]["n_v"], config["fig5"]["samples"] * len(config["fig5"]["sigma_c"]))
+    for lam in config["fig4"]["lam"]:
+        add("fig4", config["fig4"]["n_v"], 1, lam)
+    add("fig5", config["fig5"]["n_v"], config["fig5"]["samples"] * len(config["fig5"]["sigma_c"]), config["fig5"]["lam"])
     for mu in config["fig6"]["mu_s"]:
-        add("fig6", config["fig6"]["n_v"], config["fig6"]["samples"], mu)
-    add("fig7", config["fig7"]["n_v"], config["fig7"]["samples"] * len(config["fig7"]["lam"]))
-    add("fig8", config["fig8"]["n_v"], 1)
+        add("fig6", config["fig6"]["n_v"], config["fig6"]["samples"], config["fig6"]["lam"], mu)
+    for lam in config["fig7"]["lam"]:
+        add("fig7", config["fig7"]["n_v"], config["fig7"]["samples"], lam)
+    add("fig8", config["fig8"]["n_v"], 1, config["fig8"]["lam"])
     c = config["fig9"]
     for lam in c["const_d"]["lam"]:
         for d0 in c["const_d"]["d0"]:
-            add("fig9", round(math.pi * c["const_d"]["d"] ** 2 / 4 / d0**2), c["samples"])
+            add("fig9", round(math.pi * c["const_d"]["d"] ** 2 / 4 / d0**2), c["samples"], lam)
     for lam in c["const_d0"]["lam"]:
         for d in c["const_d0"]["d"]:
-            add("fig9", round(math.pi * d**2 / 4 / c["const_d0"]["d0"] ** 2), c["samples"])
+            add("fig9", round(math.pi * d**2 / 4 / c["const_d0"]["d0"] ** 2), c["samples"], lam)
     return pd.DataFrame(rows)
 
 
-def full_run_estimate(table: pd.DataFrame, config: dict, cores: int = 2) -> str:
-    """Markdown: the full config's crushes priced with the fitted cost of the defaults (failed runs only)."""
+def price_plan(table: pd.DataFrame, config: dict):
+    """The config's crushes (``planned_crushes``) with a ``cpu_s`` column priced by the cost curves
+    of the failed default runs in ``table``, one power law per measured lambda; a crush's
+    log-cost is interpolated linearly in lambda between them (clamped outside). Returns
+    (plan, curves) with curves = {lam: (exponent, log prefactor)}; plan is None without a curve."""
     d = table[(table.run == "default") & (table.status == "failed")]
-    if len(d) < 2:
-        return "Full-run estimate: needs at least two failed default runs.\n"
-    a, logc = np.polyfit(np.log(d.n_v.astype(float)), np.log(d.wall_time), 1)
+    curves = {}
+    for lam, t in d.groupby("lam"):
+        if len(t) >= 2:
+            curves[float(lam)] = tuple(np.polyfit(np.log(t.n_v.astype(float)), np.log(t.wall_time), 1))
+    if not curves:
+        return None, curves
+    lams = sorted(curves)
     plan = planned_crushes(config)
-    plan["cpu_s"] = np.exp(logc) * plan.n_v.astype(float) ** a
+    nv = plan.n_v.to_numpy(float)
+    logc = np.array([np.polyval(curves[lam], np.log(nv)) for lam in lams])  # (n_lam, n_crush)
+    plan["cpu_s"] = np.exp([np.interp(lam, lams, logc[:, i]) for i, lam in enumerate(plan.lam)])
+    return plan, curves
+
+
+def full_run_estimate(table: pd.DataFrame, config: dict, cores: int = 2) -> str:
+    """Markdown: the full config's crushes priced with the fitted cost curves (``price_plan``)."""
+    plan, curves = price_plan(table, config)
+    if plan is None:
+        return "Full-run estimate: needs at least two failed default runs at one λ.\n"
+    lams = sorted(curves)
     by = plan.groupby("figure").agg(crushes=("n_v", "size"), n_v_min=("n_v", "min"), n_v_max=("n_v", "max"), cpu_s=("cpu_s", "sum"))
     total = float(plan.cpu_s.sum())
+    model = "; ".join(f"λ = {lam:g}: wall ≈ {np.exp(curves[lam][1]):.3g} s × n_v^{curves[lam][0]:.2f}" for lam in lams)
     lines = [
         "## The full config priced with this cost curve",
         "",
-        f"Cost model fitted on the failed default runs above: wall ≈ {np.exp(logc):.3g} s × n_v^{a:.2f}. "
-        "Runs that do not fail (high μs in Fig 6) go on to max_stress_ratio and cost more, so this is a lower bound.",
+        f"Cost model fitted on the failed default runs above ({model}; log-cost interpolated linearly in λ "
+        "between them). Runs that do not fail (high μs in Fig 6) go on to max_stress_ratio and cost more, "
+        "and the figures' μs other than 0.3 are priced as μs = 0.3, so this is a lower bound.",
         "",
         "| figure | crushes | n_v | CPU time (h) |",
         "|---|---|---|---|",
@@ -213,13 +312,20 @@ def full_run_estimate(table: pd.DataFrame, config: dict, cores: int = 2) -> str:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--nv", type=int, nargs="+", default=[50, 100, 200, 500, 1000])
+    ap.add_argument("--lam", type=float, nargs="+", default=[0.8],
+                    help="seed spacing lambda of the disks; baseline and reference on the first only")
+    ap.add_argument("--other-lam-max-nv", type=int, default=None,
+                    help="largest n_v run at the lambdas after the first (default: all of --nv)")
     ap.add_argument("--baseline-max-nv", type=int, default=1000)
     ap.add_argument("--reference-nv", type=int, nargs="*", default=[500, 1000])
     ap.add_argument("--kernel-nv", type=int, default=1000)
     ap.add_argument("--kernel-sweeps", type=int, default=2000)
+    ap.add_argument("--jobs", type=int, default=1, help="crushes run at a time, one process each (>= 1)")
     ap.add_argument("--md", default=None, help="write the Markdown report here")
     ap.add_argument("--from-csv", default=None, help="re-report a cost table written by an earlier run (no crushes are run)")
-    ap.add_argument("--config", default=None, help="workflow config (YAML) whose paper figures to price with the cost curve")
+    ap.add_argument("--config", default=None,
+                    help="workflow config (YAML): its crush block gives the production settings, and its paper "
+                         "figures are priced with the cost curve")
     ap.add_argument("--csv", default=None, help="write the cost table here")
     ap.add_argument("--fig", default=None, help="write the cost-vs-n_v plot to STEM.png and STEM.pdf")
     args = ap.parse_args(argv)
@@ -227,20 +333,33 @@ def main(argv=None):
         bad = [v for v in getattr(args, name) if v < 2]
         if bad:
             ap.error(f"--{name.replace('_', '-')} values must be integers >= 2, got {bad}")
+    bad = [v for v in args.lam if not 0.0 <= v <= 0.85]
+    if bad:
+        ap.error(f"--lam values must lie in [0, 0.85] (jamming), got {bad}")
+    if args.jobs < 1:
+        ap.error(f"--jobs must be an integer >= 1, got {args.jobs}")
+    config = None
+    if args.config:
+        import yaml
+
+        with open(args.config) as fh:
+            config = yaml.safe_load(fh)
+    settings = production_settings(config)
+    # the kernel first, on an otherwise idle machine
     kernel = bench_sweep.kernel_ns(args.kernel_nv, args.kernel_sweeps)
     print(f"NLGS kernel, n_v = {args.kernel_nv}: {kernel['ns_element']:.1f} ns per element update, "
           f"{kernel['ns_point']:.1f} ns per contact point", flush=True)
     t0 = time.perf_counter()
     if args.from_csv:
         table = pd.read_csv(args.from_csv)
+        if "lam" not in table:  # tables written before lambda was a column: the benchmark disk
+            table.insert(1, "lam", 0.8)
     else:
-        table = run(args.nv, args.baseline_max_nv, set(args.reference_nv), log=lambda m: print(m, flush=True))
-    md = markdown(table, kernel)
-    if args.config:
-        import yaml
-
-        with open(args.config) as fh:
-            md += "\n" + full_run_estimate(table, yaml.safe_load(fh))
+        table = run(args.nv, args.baseline_max_nv, set(args.reference_nv), log=lambda m: print(m, flush=True),
+                    lams=args.lam, settings=settings, jobs=args.jobs, other_lam_max_nv=args.other_lam_max_nv)
+    md = markdown(table, kernel, settings, args.jobs)
+    if config is not None:
+        md += "\n" + full_run_estimate(table, config)
     print(md)
     if args.csv:
         _atomic(args.csv, lambda p: table.to_csv(p, index=False))
@@ -248,9 +367,9 @@ def main(argv=None):
         plot(table, args.fig)
     if args.md:
         _atomic(args.md, lambda p: open(p, "w").write(md))
-    d = table[(table.run == "default") & (table.status == "failed")]
+    d = table[(table.run == "default") & (table.status == "failed") & (table.lam == table.lam.iloc[0])]
     print(f"benchmarks done in {time.perf_counter() - t0:.0f} s: {len(table)} crushes, "
-          f"cost exponent {fit_exponent(d.n_v, d.wall_time):.2f} (failed runs)")
+          f"cost exponent {fit_exponent(d.n_v, d.wall_time):.2f} at lambda = {table.lam.iloc[0]:g} (failed runs)")
 
 
 if __name__ == "__main__":

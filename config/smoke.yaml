@@ -36,4 +36,4 @@ fig9:
     lam: [0.8]
   crush: {mu_s: 0.0}
 
-benchmarks: {nv: [20, 40], baseline_max_nv: 40, reference_nv: [40], kernel_nv: 100, kernel_sweeps: 100}
+benchmarks: {nv: [20, 40], lam: [0.8, 0.0], other_lam_max_nv: 20, baseline_max_nv: 40, reference_nv: [40], kernel_nv: 100, kernel_sweeps: 100}

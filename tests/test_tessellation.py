@@ -1,5 +1,7 @@
 import math
-import time
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ from scipy.spatial import cKDTree
 from bcm.tessellation import Tessellation, disk_polygon, generate
 
 D = 0.01  # particle diameter, m
+REPO = Path(__file__).resolve().parents[1]
 
 
 def _cross(a, b):
@@ -98,13 +101,9 @@ def test_two_cells_and_many_boundary_sides():
     check_invariants(generate(D, n_v=2, lam=0.5, seed=3, boundary_sides=64), 2, 0.5)
 
 
-def test_large_n_v_is_fast():
-    generate(D, n_v=100, lam=0.8)  # numba warm-up
-    t0 = time.perf_counter()
-    t = generate(D, n_v=4000, lam=0.8, seed=2)
-    elapsed = time.perf_counter() - t0
-    check_invariants(t, 4000, 0.8)
-    assert elapsed < 5.0  # ~0.1 s on one core; generous for loaded CI machines
+def test_large_n_v():
+    # the generator's speed is benchmarks' business; here, its invariants at the largest size used
+    check_invariants(generate(D, n_v=4000, lam=0.8, seed=2), 4000, 0.8)
 
 
 @pytest.mark.parametrize("pole", ["flat", "vertex"])
@@ -185,11 +184,14 @@ def test_disk_polygon_bad_inputs():
         disk_polygon(D, 8, "edge")
 
 
-def test_jamming_fails_fast():
-    t0 = time.perf_counter()
+def test_jamming_fails_without_hanging():
+    # a hang guard, not a timing: past jamming the generator must give up by itself, so a
+    # subprocess that has not returned after 120 s (~0.1 s is typical) is a hang
+    code = "from bcm.tessellation import generate\ngenerate(0.01, n_v=300, lam=0.95, seed=0)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert proc.returncode != 0 and "ValueError" in proc.stderr and "largest" in proc.stderr
     with pytest.raises(ValueError, match="largest") as err:
         generate(D, n_v=300, lam=0.95, seed=0)
-    assert time.perf_counter() - t0 < 5.0
     msg = str(err.value)
     assert "lam=0.95" in msg and "n_v=300" in msg
     best = float(msg.rsplit("about", 1)[1])

@@ -20,6 +20,8 @@ rule benchmarks:
     threads: workflow.cores
     params:
         nv=" ".join(str(v) for v in config["benchmarks"]["nv"]),
+        lam=" ".join(str(v) for v in config["benchmarks"]["lam"]),
+        other_lam_max_nv=config["benchmarks"]["other_lam_max_nv"],
         baseline_max_nv=config["benchmarks"]["baseline_max_nv"],
         reference_nv=" ".join(str(v) for v in config["benchmarks"]["reference_nv"]),
         kernel_nv=config["benchmarks"]["kernel_nv"],
@@ -29,7 +31,8 @@ rule benchmarks:
         # config.yaml must not rerun an hour of timings)
         paper_config="config/config.yaml",
     shell:
-        "python {input.crush} --nv {params.nv} --baseline-max-nv {params.baseline_max_nv} "
+        "python {input.crush} --nv {params.nv} --lam {params.lam} --other-lam-max-nv {params.other_lam_max_nv} "
+        "--jobs {threads} --baseline-max-nv {params.baseline_max_nv} "
         "--reference-nv {params.reference_nv} --kernel-nv {params.kernel_nv} "
         "--kernel-sweeps {params.kernel_sweeps} --md {output.md} --csv {output.table} "
         "--fig {params.stem} --config {params.paper_config} > {log} 2>&1"

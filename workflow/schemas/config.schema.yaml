@@ -74,9 +74,11 @@ properties:
   benchmarks:
     type: object
     additionalProperties: false
-    required: [nv, baseline_max_nv, reference_nv, kernel_nv, kernel_sweeps]
+    required: [nv, lam, other_lam_max_nv, baseline_max_nv, reference_nv, kernel_nv, kernel_sweeps]
     properties:
       nv: {type: array, minItems: 1, items: {type: integer, minimum: 2}}
+      lam: {type: array, minItems: 1, items: {type: number, minimum: 0.0, maximum: 0.85}}
+      other_lam_max_nv: {type: integer, minimum: 2}
       baseline_max_nv: {type: integer, minimum: 0}
       reference_nv: {type: array, items: {type: integer, minimum: 2}}
       kernel_nv: {type: integer, minimum: 2}

@@ -1,0 +1,82 @@
+"""The benchmark report's arithmetic: which crushes the paper config plans, and how they are priced.
+
+No timing here (that is the benchmarks' job): a synthetic cost table with known power laws."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+import bench_crush  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return yaml.safe_load((REPO / "config/config.yaml").read_text())
+
+
+def test_planned_crushes_are_the_papers(paper):
+    plan = bench_crush.planned_crushes(paper)
+    n = plan.groupby("figure").size()
+    # Fig 6: 11 mu_s x 9 disks; Fig 7: 5 lambda x 30; Fig 9: (8 + 8) combinations x 11 at 0.8, 8 x 11 at 0
+    assert (n["fig6"], n["fig7"], n["fig9"], n["fig4"], n["fig8"]) == (99, 150, 264, 2, 1)
+    f7 = plan[plan.figure == "fig7"]
+    assert sorted(f7.lam.unique()) == [0.0, 0.2, 0.4, 0.6, 0.8] and (f7.groupby("lam").size() == 30).all()
+    f9 = plan[plan.figure == "fig9"]
+    assert (f9.lam == 0.0).sum() == 88 and (f9.lam == 0.8).sum() == 176
+    assert f9.n_v.min() >= 40 and f9.n_v.max() <= 1100
+    assert set(plan[plan.figure == "fig6"].mu_s) == {round(0.1 * k, 1) for k in range(11)}
+
+
+def _table(curves, nvs=(100, 200, 400)):
+    rows = [dict(n_v=nv, lam=lam, run="default", status="failed", wall_time=c * nv**a)
+            for lam, (c, a) in curves.items() for nv in nvs]
+    rows.append(dict(n_v=300, lam=0.8, run="default", status="no_failure", wall_time=1e9))  # not fitted
+    rows.append(dict(n_v=300, lam=0.8, run="baseline", status="failed", wall_time=1e9))  # not the default
+    return pd.DataFrame(rows)
+
+
+def test_price_is_the_fitted_power_law_interpolated_in_lambda(paper):
+    curves = {0.8: (1e-3, 2.0), 0.0: (4e-3, 2.0)}  # lambda = 0 costs 4x
+    plan, fitted = bench_crush.price_plan(_table(curves), paper)
+    for lam, (c, a) in curves.items():
+        assert fitted[lam][0] == pytest.approx(a, rel=1e-9) and math.exp(fitted[lam][1]) == pytest.approx(c, rel=1e-9)
+    # at a measured lambda: the power law itself; in between: log-linear (lambda = 0.4 -> 2x)
+    want = {0.0: 4e-3, 0.2: 4e-3 * 2**-0.5, 0.4: 2e-3, 0.6: 2e-3 * 2**-0.5, 0.8: 1e-3}
+    for lam, c in want.items():
+        rows = plan[plan.lam == lam]
+        assert np.allclose(rows.cpu_s, c * rows.n_v.astype(float) ** 2, rtol=1e-9), lam
+    # one measured lambda: every crush on that curve (clamped)
+    plan1, _ = bench_crush.price_plan(_table({0.8: (1e-3, 2.0)}), paper)
+    assert np.allclose(plan1.cpu_s, 1e-3 * plan1.n_v.astype(float) ** 2, rtol=1e-9)
+    text = bench_crush.full_run_estimate(_table(curves), paper)
+    assert f"Total: {len(plan)} crushes, {plan.cpu_s.sum() / 3600:.1f} CPU hours" in text
+
+
+def test_price_needs_two_failed_runs(paper):
+    table = _table({0.8: (1e-3, 2.0)}, nvs=(100,))
+    assert bench_crush.price_plan(table, paper)[0] is None
+    assert "needs at least two" in bench_crush.full_run_estimate(table, paper)
+
+
+def test_plan_tasks_baseline_and_reference_on_the_first_lambda_only():
+    tasks = bench_crush.plan_tasks([50, 100, 2000], [0.8, 0.0], 100, {100}, {"tol": 1e-7}, other_lam_max_nv=100)
+    got = {(nv, lam, label) for nv, lam, label, _ in tasks}
+    assert got == {(50, 0.8, "default"), (100, 0.8, "default"), (2000, 0.8, "default"), (50, 0.8, "baseline"),
+                   (100, 0.8, "baseline"), (100, 0.8, "reference"), (50, 0.0, "default"), (100, 0.0, "default")}
+    kw = {(nv, label): k for nv, lam, label, k in tasks if lam == 0.8}
+    assert kw[(100, "reference")]["tol"] == pytest.approx(1e-8)
+    assert kw[(50, "baseline")]["accel"] == "none" and kw[(50, "baseline")]["post_peak_sweeps"] is None
+
+
+def test_bad_arguments_fail_early_naming_the_flag(capsys):
+    for argv, flag in ((["--lam", "0.9"], "--lam"), (["--jobs", "0"], "--jobs"), (["--nv", "1"], "--nv")):
+        with pytest.raises(SystemExit) as err:
+            bench_crush.main(argv)
+        assert err.value.code == 2 and flag in capsys.readouterr().err
