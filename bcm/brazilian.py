@@ -115,7 +115,9 @@ class CrushParams:
         _finite_number("platen_mass_ratio", self.platen_mass_ratio, lo=0.0, lo_open=True)
         _finite_number("dt", self.dt, lo=0.0, lo_open=True, allow_none=True)
         _finite_number("dt_factor", self.dt_factor, lo=0.0, lo_open=True)
-        _finite_number("break_velocity_factor", self.break_velocity_factor, lo=0.0, lo_open=True)
+        # measured on an n_v = 40 disk (sigma_p/sigma_c): 0.3 -> 2.637, 1 -> 2.640, 10 -> 4.487 (a critical
+        # side outlasts the mechanism's motion), 100 -> no bond ever breaks; so (0, 1], the tested range
+        _finite_number("break_velocity_factor", self.break_velocity_factor, lo=0.0, hi=1.0, lo_open=True)
         _finite_number("alert_factor", self.alert_factor, lo=0.0, lo_open=True)
         _finite_number("stop_fraction", self.stop_fraction, lo=0.0, hi=1.0, lo_open=True)
         _finite_number("max_strain", self.max_strain, lo=0.0, lo_open=True)

@@ -81,7 +81,8 @@ _CRUSH_HELP = {
     "dt_factor": "automatic time step in units of d0 * sqrt(density / sigma_c) "
                  "(dimensionless; used when --dt is auto)",
     "break_velocity_factor": "opening/sliding speed that breaks a critical side, "
-                             "over the driver speed (dimensionless)",
+                             "over the driver speed (dimensionless, in (0, 1]; at 10 a critical side "
+                             "outlasts the mechanism and sigma_p is 70 %% high)",
     "tol": "relative tolerance of the NLGS convergence norm (dimensionless)",
     "norm": "convergence norm of the NLGS solver",
     "relax": "NLGS over-relaxation omega (dimensionless, in (0, 1.99]; 1 = plain NLGS)",

@@ -482,6 +482,30 @@ def _voronoi_cells(seeds, boundary, d):
 
 # ---------------------------------------------------------------- public generator
 
+def disk_size(d: float, *, n_v: int | None = None, d0: float | None = None, boundary_sides: int | None = None,
+              pole: str = "flat"):
+    """The disk polygon and cell count of a tessellation, without generating it.
+
+    Exactly one of ``n_v`` and ``d0`` (m) is used (``generate`` checks that): ``n_v = round(S / d0**2)``
+    or ``d0 = sqrt(S / n_v)``, S the polygon's area. Returns (boundary, boundary_sides, n_v, d0).
+    Raises ValueError if ``d0`` gives fewer than 2 cells, naming the largest valid ``d0``; the
+    workflow calls this at plan time so such a config fails before any job."""
+    if boundary_sides is None:
+        d0_est = d0 if d0 is not None else math.sqrt(0.25 * math.pi * d * d / n_v)
+        boundary_sides = max(32, 4 * math.ceil(math.pi * d / (2.0 * d0_est) / 4.0))
+    boundary = disk_polygon(d, boundary_sides, pole)
+    S = _polygon_area(boundary)
+    if d0 is None:
+        n_v = int(n_v)
+        d0 = math.sqrt(S / n_v)
+    else:
+        n_v = round(S / d0 ** 2)
+        if n_v < 2:
+            raise ValueError(f"d0={d0!r} m gives n_v = round(S/d0**2) = {n_v} for d={d!r} m; "
+                             f"n_v must be >= 2 (d0 <= {math.sqrt(S / 2):.6g} m)")
+    return boundary, boundary_sides, n_v, d0
+
+
 def generate(d: float, *, n_v: int | None = None, d0: float | None = None, lam: float = 0.8,
              seed: int = 0, boundary_sides: int | None = None, pole: str = "flat",
              max_attempts: int = _MAX_ATTEMPTS) -> Tessellation:
@@ -522,19 +546,8 @@ between ``lam/2`` and ``lam``.
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     if not (_is_int(max_attempts) and max_attempts >= 1):
         raise ValueError(f"max_attempts must be a positive integer, got {max_attempts!r}")
-    if boundary_sides is None:
-        d0_est = d0 if d0 is not None else math.sqrt(0.25 * math.pi * d * d / n_v)
-        boundary_sides = max(32, 4 * math.ceil(math.pi * d / (2.0 * d0_est) / 4.0))
-    boundary = disk_polygon(d, boundary_sides, pole)
+    boundary, boundary_sides, n_v, d0 = disk_size(d, n_v=n_v, d0=d0, boundary_sides=boundary_sides, pole=pole)
     S = _polygon_area(boundary)
-    if d0 is None:
-        n_v = int(n_v)
-        d0 = math.sqrt(S / n_v)
-    else:
-        n_v = round(S / d0 ** 2)
-        if n_v < 2:
-            raise ValueError(f"d0={d0!r} m gives n_v = round(S/d0**2) = {n_v} for d={d!r} m; "
-                             f"n_v must be >= 2 (d0 <= {math.sqrt(S / 2):.6g} m)")
     lam = float(lam)
     seeds, attempts = _rsa(boundary, n_v, lam * d0, int(seed), int(max_attempts))
     if len(seeds) < n_v:

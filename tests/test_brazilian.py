@@ -227,6 +227,7 @@ def test_velocity_mode_runs(disk40):
         (dict(post_peak_drop=1.5), "post_peak_drop"),
         (dict(post_peak_drop=-0.01), "post_peak_drop"),
         (dict(post_peak_start="peak"), "post_peak_start"),
+        (dict(break_velocity_factor=10.0), "break_velocity_factor"),  # +70 % at 10, no break at 100
     ],
 )
 def test_bad_crush_parameters(disk40, kw, field):

@@ -163,7 +163,8 @@ def test_bad_config_fails_before_any_job_naming_the_key(wf, overlay, key):
                                           ("fig6: {samples: 3.0}\n", "fig6.samples"),
                                           ("fig6: {crush: {mu_s: 0.5}}\n", "fig6.crush.mu_s"),
                                           ("accuracy: {workprecision: {knobs: {load_stepp: [1.0e-3]}}}\n",
-                                           "accuracy.workprecision (load_stepp")])
+                                           "accuracy.workprecision (load_stepp"),
+                                          ("fig9: {const_d0: {d0: 0.05}}\n", "fig9.const_d0: d0=0.05 m gives n_v")])
 def test_float_integer_or_shadowed_key_fails_before_any_job(wf, overlay, key):
     """JSON Schema accepts 1.0e+5 as an integer, a figure's crush block may set the value that
     figure sweeps, and the accuracy settings are free-form CrushParams fields: all are stopped at

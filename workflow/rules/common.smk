@@ -11,6 +11,7 @@ import numba
 import numpy
 
 from bcm.brazilian import CrushParams
+from bcm.tessellation import disk_size
 
 
 def engine_sources(*roots):
@@ -142,6 +143,15 @@ def _plan():
     combos = [("const_d", cd["d"], d0, lam) for lam in cd["lam"] for d0 in cd["d0"]]
     combos += [("const_d0", d, cd0["d0"], lam) for lam in cd0["lam"] for d in cd0["d"]]
     for series, d, d0, lam in combos:
+        try:  # a d0 too large for its d fails here, before any job, not in a tessellate job
+            disk_size(
+                d,
+                d0=d0,
+                boundary_sides=config.get("boundary_sides"),
+                pole=config["pole"],
+            )
+        except ValueError as exc:
+            raise ValueError(f"config key fig9.{series}: {exc}") from None
         for k in range(c["samples"]):
             t = tess_id(lam, c["seed"] + k, d0=d0, d=d)
             FIG_RUNS["fig9"].append(

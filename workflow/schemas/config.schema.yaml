@@ -52,7 +52,7 @@ $defs:
       platen_mass_ratio: {$ref: "#/$defs/pos"}
       dt: {oneOf: [{type: "null"}, {$ref: "#/$defs/pos"}]}
       dt_factor: {$ref: "#/$defs/pos"}
-      break_velocity_factor: {$ref: "#/$defs/pos"}
+      break_velocity_factor: {type: number, exclusiveMinimum: 0, maximum: 1}
       tol: {type: number, exclusiveMinimum: 0, maximum: 0.5}
       norm: {enum: [quad, bound]}
       relax: {type: number, exclusiveMinimum: 0, maximum: 1.99}
