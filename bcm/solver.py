@@ -100,62 +100,84 @@ def local_point(qn, qt, wnn, wnt, wtt, c, mu):
 
 
 @njit(cache=True)
-def local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu, r0, r1, r2):
+def _side_case(k, q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu, tol_u):
+    """Case ``k`` = 3 * ns + ts of the two-point side problem: ns = 0 both points closed,
+    1 point 2 open, 2 point 1 open, 3 both open; ts = 0 stick, 1 slide +, 2 slide −.
+    Returns (consistent, r0, r1, r2)."""
+    ns = k // 3
+    ts = k - 3 * ns
+    open0 = ns == 2 or ns == 3
+    open1 = ns == 1 or ns == 3
+    if open0:
+        a00, a01, a02, b0 = 1.0, 0.0, 0.0, -c
+    else:
+        a00, a01, a02, b0 = w00, w01, w02, -q0
+    if open1:
+        a10, a11, a12, b1 = 0.0, 1.0, 0.0, -c
+    else:
+        a10, a11, a12, b1 = w01, w11, w12, -q1
+    sg = 0.0 if ts == 0 else (1.0 if ts == 1 else -1.0)
+    if ts == 0:
+        a20, a21, a22, b2 = w02, w12, w22, -q2
+    else:
+        a20, a21, a22, b2 = -sg * mu, -sg * mu, 1.0, 2.0 * sg * mu * c
+    ok, x0, x1, x2 = _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2)
+    if not ok:
+        return False, x0, x1, x2
+    tol_r = EPS_REL * (abs(x0) + abs(x1) + c + 1e-300)
+    if open0:
+        if q0 + w00 * x0 + w01 * x1 + w02 * x2 < -tol_u:
+            return False, x0, x1, x2
+    elif x0 + c < -tol_r:
+        return False, x0, x1, x2
+    if open1:
+        if q1 + w01 * x0 + w11 * x1 + w12 * x2 < -tol_u:
+            return False, x0, x1, x2
+    elif x1 + c < -tol_r:
+        return False, x0, x1, x2
+    nn = x0 + x1 + 2.0 * c
+    if ts == 0:
+        if abs(x2) > mu * nn + EPS_REL * (abs(x2) + mu * abs(nn)) + tol_r * mu:
+            return False, x0, x1, x2
+    else:
+        ut = q2 + w02 * x0 + w12 * x1 + w22 * x2
+        if nn < -tol_r or sg * ut > tol_u:
+            return False, x0, x1, x2
+    return True, x0, x1, x2
+
+
+@njit(cache=True)
+def local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu, r0, r1, r2, hint=-1):
     """Exact solve for a two-point side with one shared tangential unknown.
 
     ``q`` includes the gap terms on the normal rows; ``r`` is the current
-    iterate (used only by the degenerate fallback). Cases are tried in the
-    order: both points closed, point 2 open, point 1 open, both open; for
-    each, stick then slide±. Returns (found, r0, r1, r2).
+    iterate (used only by the degenerate fallback). Cases (``_side_case``) are
+    tried in the order: both points closed, point 2 open, point 1 open, both
+    open; for each, stick then slide±. ``hint`` (0–11, -1 none) is tried first:
+    the case this side was in at the last sweep, which near a peak (a third of
+    the sides at a tensile or friction limit) saves most of the enumeration.
+    The case's solution is the same arithmetic either way; only where two cases
+    are consistent within round-off can the hint pick the later one. Returns
+    (case found or -1, r0, r1, r2).
     """
     tol_u = EPS_REL * (abs(q0) + abs(q1) + abs(q2) + 1e-300)
-    for ns in range(4):
-        open0 = ns == 2 or ns == 3
-        open1 = ns == 1 or ns == 3
-        if open0:
-            a00, a01, a02, b0 = 1.0, 0.0, 0.0, -c
-        else:
-            a00, a01, a02, b0 = w00, w01, w02, -q0
-        if open1:
-            a10, a11, a12, b1 = 0.0, 1.0, 0.0, -c
-        else:
-            a10, a11, a12, b1 = w01, w11, w12, -q1
-        for ts in range(3):
-            sg = 0.0 if ts == 0 else (1.0 if ts == 1 else -1.0)
-            if ts == 0:
-                a20, a21, a22, b2 = w02, w12, w22, -q2
-            else:
-                a20, a21, a22, b2 = -sg * mu, -sg * mu, 1.0, 2.0 * sg * mu * c
-            ok, x0, x1, x2 = _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2)
-            if not ok:
-                continue
-            tol_r = EPS_REL * (abs(x0) + abs(x1) + c + 1e-300)
-            if open0:
-                if q0 + w00 * x0 + w01 * x1 + w02 * x2 < -tol_u:
-                    continue
-            elif x0 + c < -tol_r:
-                continue
-            if open1:
-                if q1 + w01 * x0 + w11 * x1 + w12 * x2 < -tol_u:
-                    continue
-            elif x1 + c < -tol_r:
-                continue
-            nn = x0 + x1 + 2.0 * c
-            if ts == 0:
-                if abs(x2) > mu * nn + EPS_REL * (abs(x2) + mu * abs(nn)) + tol_r * mu:
-                    continue
-            else:
-                ut = q2 + w02 * x0 + w12 * x1 + w22 * x2
-                if nn < -tol_r or sg * ut > tol_u:
-                    continue
-            return True, x0, x1, x2
+    if hint >= 0:
+        ok, x0, x1, x2 = _side_case(hint, q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu, tol_u)
+        if ok:
+            return hint, x0, x1, x2
+    for k in range(12):
+        if k == hint:
+            continue
+        ok, x0, x1, x2 = _side_case(k, q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu, tol_u)
+        if ok:
+            return k, x0, x1, x2
     # Near-degenerate W (a side of vanishing length): the two points one
     # after the other, then the shared friction budget.
     x0 = max(-(q0 + w01 * r1 + w02 * r2) / w00, -c) if w00 > 0.0 else -c
     x1 = max(-(q1 + w01 * x0 + w12 * r2) / w11, -c) if w11 > 0.0 else -c
     lim = mu * (x0 + x1 + 2.0 * c)
     x2 = -(q2 + w02 * x0 + w12 * x1) / w22 if w22 > 0.0 else 0.0
-    return False, x0, x1, min(max(x2, -lim), lim)
+    return -1, x0, x1, min(max(x2, -lim), lim)
 
 
 @njit(cache=True)
@@ -184,9 +206,11 @@ def apply_impulse(J, e, a, b, dr0, dr1, dr2, vel, inv_m):
 
 
 @njit(cache=True)
-def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, measure=True):
+def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, measure, hint):
     """One NLGS sweep in place; returns (Σ (W_ii Δr_i)², Σ (W_ii r_i)²), or (0, 0)
-    without ``measure`` (the sweeps between convergence checks skip the sums)."""
+    without ``measure`` (the sweeps between convergence checks skip the sums).
+    ``hint`` (ne,): per two-point side, the case of its last enumerated local
+    solve (-1: none yet), tried first by ``local_side`` and updated here."""
     dv2 = 0.0
     wr2 = 0.0
     for oi in range(ne):
@@ -239,7 +263,9 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax,
                 q0 = u0 - w00 * r0 - w01 * r1 - w02 * r2
                 q1 = u1 - w01 * r0 - w11 * r1 - w12 * r2
                 q2 = u2 - w02 * r0 - w12 * r1 - w22 * r2
-                _, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu[e], r0, r1, r2)
+                k, n0, n1, n2 = local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu[e], r0, r1, r2, hint[e])
+                if k >= 0:
+                    hint[e] = k
             if relax != 1.0:
                 n0 = max(r0 + relax * (n0 - r0), -c)
                 n1 = max(r1 + relax * (n1 - r1), -c)
@@ -280,6 +306,12 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     made on the plain sweep's change, before any extrapolation, so the
     returned r is always the projected output of a sweep.
 
+    Each two-point side remembers, over this call's sweeps, which case of the
+    exact local solve it was last in, and tries that case first (``local_side``):
+    near a peak a third of the sides sit at a tensile or friction limit and miss
+    the closed-sticking fast path, and the full 12-case enumeration was then
+    most of the sweep's time (README, Speed).
+
     Returns (sweeps, Q, error_estimate, converged, bad_element) where
     bad_element >= 0 names the first element whose impulse became non-finite.
     """
@@ -300,6 +332,7 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     vel_before = np.empty((nba, 3))
     vp = np.zeros((nba, 3))
     g2_prev = 0.0
+    hint = np.full(ne, -1, dtype=np.int64)  # local-solve case per side, kept over this call's sweeps
     for sweep in range(1, max_sweeps + 1):
         # Only the sweeps that end a window of check_every are measured, and with NNCG
         # every NNCG_PERIOD-th ("bound" needs the change of every sweep for its rate estimate).
@@ -308,7 +341,7 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
         if extrap:
             r_before[:ne] = r[:ne]
             vel_before[:] = vel
-        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, check or bound or extrap)
+        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, check or bound or extrap, hint)
         if check or bound:
             if not np.isfinite(dv2):
                 for e in range(ne):
