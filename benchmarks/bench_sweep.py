@@ -1,7 +1,10 @@
 """Speed of the production NLGS sweep and of a default crush.
 
 Prints (1) ns per contact-element update and per contact point of the NLGS
-sweep on a real n_v = 1000 disk loaded to about half its strength, for the
+sweep on a real n_v = 1000 disk after 150 load steps (0.3 σc, the linear range,
+where nearly every side takes the closed-sticking fast path: near a peak a
+third of the sides run the exact local solve, and before the local-solve
+hint a sweep cost 1.7-1.9x as much per point there; README, Speed), for the
 interleaved (default) and the body-sorted contact order, measured in the
 same run; (2) the wall time of a default n_v = 500 crush.
 
