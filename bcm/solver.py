@@ -154,7 +154,7 @@ def local_side(q0, q1, q2, w00, w01, w02, w11, w12, w22, c, mu, r0, r1, r2, hint
     iterate (used only by the degenerate fallback). Cases (``_side_case``) are
     tried in the order: both points closed, point 2 open, point 1 open, both
     open; for each, stick then slide±. ``hint`` (0–11, -1 none) is tried first:
-    the case this side was in at the last sweep, which near a peak (a third of
+    the case this side's last enumerated solve found, which near a peak (a third of
     the sides at a tensile or friction limit) saves most of the enumeration.
     The case's solution is the same arithmetic either way; only where two cases
     are consistent within round-off can the hint pick the later one. Returns
@@ -310,7 +310,7 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     exact local solve it was last in, and tries that case first (``local_side``):
     near a peak a third of the sides sit at a tensile or friction limit and miss
     the closed-sticking fast path, and the full 12-case enumeration was then
-    most of the sweep's time (README, Speed).
+    about half of the sweep's time (README, Speed).
 
     Returns (sweeps, Q, error_estimate, converged, bad_element) where
     bad_element >= 0 names the first element whose impulse became non-finite.
