@@ -231,10 +231,6 @@ def markdown(table, kernel, settings=None, jobs=1):
     return "\n".join(lines)
 
 
-def _lam_of(config, fig):
-    return config[fig].get("lam", config.get("lam", 0.8))
-
-
 def planned_crushes(config: dict) -> pd.DataFrame:
     """Crushes of the paper figures in a workflow config: one row per crush (figure, n_v, lam, mu_s).
 
