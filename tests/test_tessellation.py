@@ -187,12 +187,10 @@ def test_disk_polygon_bad_inputs():
 def test_jamming_fails_without_hanging():
     # a hang guard, not a timing: past jamming the generator must give up by itself, so a
     # subprocess that has not returned after 120 s (~0.1 s is typical) is a hang
-    code = "from bcm.tessellation import generate\ngenerate(0.01, n_v=300, lam=0.95, seed=0)"
+    code = f"from bcm.tessellation import generate\ngenerate({D!r}, n_v=300, lam=0.95, seed=0)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=REPO)
-    assert proc.returncode != 0 and "ValueError" in proc.stderr and "largest" in proc.stderr
-    with pytest.raises(ValueError, match="largest") as err:
-        generate(D, n_v=300, lam=0.95, seed=0)
-    msg = str(err.value)
+    msg = proc.stderr.strip().splitlines()[-1]  # the traceback's last line: the error itself
+    assert proc.returncode != 0 and msg.startswith("ValueError: ") and "largest" in msg
     assert "lam=0.95" in msg and "n_v=300" in msg
     best = float(msg.rsplit("about", 1)[1])
     assert 0.75 < best < 0.95
