@@ -185,6 +185,7 @@ class Simulation:
         self.coh = np.zeros(cap)
         self.mu = np.zeros(cap)
         self.order = np.arange(cap, dtype=np.int64)
+        self.seq = np.arange(cap, dtype=np.int64)  # the sweep order of the packed element arrays
 
     def _components(self):
         """Connected components of the polygons under intact bonds."""
@@ -266,6 +267,30 @@ class Simulation:
             self.order[:ne] = np.arange(ne)
         return pos_m, ang_m
 
+    def _solve(self, ne, vel):
+        """NLGS on this step's elements, laid out in sweep order.
+
+        The element arrays are gathered into the order NLGS visits them (once per
+        step, a few sweeps' worth of memory traffic), so the sweeps walk memory
+        sequentially; then the impulses are scattered back. The same updates run in
+        the same order on the same numbers, so the result is bit-identical to
+        sweeping the unpacked arrays through ``order`` (a test asserts it). Measured:
+        1.1x faster per sweep at n_v = 1000, 1.2x at 2000, 2.2x at 4000, where the
+        unpacked element data no longer fit in cache (README, Speed)."""
+        s = self.s
+        args = (s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax, 1 if s.accel == "nncg" else 0)
+        if s.order == "sorted":  # already sequential
+            return nlgs(ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu,
+                        self.r, vel, self.inv_m, *args)
+        o = self.order[:ne]
+        r = self.r[o]
+        sweeps, Q, err, conv, bad = nlgs(
+            ne, self.seq[:ne], self.ea[o], self.eb[o], self.npts[o], self.J[o], self.W[o], self.Wi[o], self.gv[o],
+            self.coh[o], self.mu[o], r, vel, self.inv_m, *args,
+        )
+        self.r[o] = r
+        return sweeps, Q, err, conv, (int(o[bad]) if bad >= 0 else bad)
+
     def step(self) -> StepInfo:
         s = self.s
         t0 = time.perf_counter()
@@ -275,11 +300,7 @@ class Simulation:
         v_old = self.vel.copy()
         vel = self.vfree.copy()
         apply_all(ne, self.ea, self.eb, self.J, self.r, vel, self.inv_m)
-        sweeps, Q, err, conv, bad = nlgs(
-            ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu, self.r, vel,
-            self.inv_m, s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax,
-            1 if s.accel == "nncg" else 0,
-        )
+        sweeps, Q, err, conv, bad = self._solve(ne, vel)
         if bad >= 0 or not np.all(np.isfinite(vel)):
             e = max(bad, 0)
             raise SimulationError(

@@ -186,7 +186,9 @@ def markdown(table, kernel, settings=None, jobs=1):
         "",
         f"n_v = {kernel['nv']}, {kernel['elements']} contact elements ({kernel['points']} contact points): "
         f"{kernel['ns_element']:.1f} ns per element update = {kernel['ns_point']:.1f} ns per contact point "
-        f"(interleaved order); body-sorted order {kernel['ns_point_sorted']:.1f} ns per point.",
+        f"(interleaved order, element arrays packed in it: production); unpacked "
+        f"{kernel['ns_point_unpacked']:.1f} ns per point ({kernel['ns_point_unpacked'] / kernel['ns_point']:.2f}x the packed); "
+        f"body-sorted order {kernel['ns_point_sorted']:.1f} ns per point.",
         "",
         "## One crush against n_v (μs = 0.3, seed 1, d = 1 cm)",
         "",

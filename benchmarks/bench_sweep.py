@@ -5,8 +5,9 @@ sweep on a real n_v = 1000 disk after 150 load steps (0.3 σc, the linear range,
 where nearly every side takes the closed-sticking fast path: near a peak a
 third of the sides run the exact local solve, and before the local-solve
 hint a sweep cost 1.7-1.9x as much per point there; README, Speed), for the
-interleaved (default) and the body-sorted contact order, measured in the
-same run; (2) the wall time of a default n_v = 500 crush.
+interleaved order with the element arrays packed in it (production), the same
+order unpacked, and the body-sorted order, measured in the same run; (2) the
+wall time of a default n_v = 500 crush.
 
     python benchmarks/bench_sweep.py [--nv 1000] [--crush-nv 500] [--sweeps 2000]
 """
@@ -34,23 +35,38 @@ def loaded_sim(nv, seed=1, steps=150):
     return sim
 
 
-def time_sweeps(sim, order, sweeps, repeats=5):
+def time_sweeps(sim, order, sweeps, repeats=5, packed=False):
+    """Best wall time of ``sweeps`` plain NLGS sweeps (the kernel; NNCG adds an O(elements)
+    extrapolation every second sweep) from the simulation's state.
+
+    ``packed``: the element arrays gathered into ``order`` first and swept sequentially,
+    as :meth:`bcm.simulation.Simulation.step` does (the gather is not timed: it runs once
+    per step, against hundreds of sweeps)."""
     ne = sim.ne
     s = sim.s
+    arrays = [sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu]
+    if packed:
+        o = order[:ne]
+        arrays = [np.ascontiguousarray(a[:ne][o]) for a in arrays]
+        r_start = np.ascontiguousarray(sim.r[:ne][o])
+        order = np.arange(ne, dtype=np.int64)
+    else:
+        r_start = sim.r
     best = np.inf
     for _ in range(repeats):
-        r = sim.r.copy()
+        r = r_start.copy()
         vel = sim.vel.copy()
         t = time.perf_counter()
         # tol = 0: exactly `sweeps` sweeps
-        nlgs(ne, order, sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu, r, vel, sim.inv_m,
-             0.0, sweeps, 10, False, s.vscale, 1.0)
+        nlgs(ne, order, *arrays, r, vel, sim.inv_m, 0.0, sweeps, 10, False, s.vscale, 1.0)
         best = min(best, time.perf_counter() - t)
     return best
 
 
 def kernel_ns(nv, sweeps):
-    """ns per element update and per contact point of the NLGS sweep on a loaded n_v disk (both orders)."""
+    """ns per element update and per contact point of the NLGS sweep on a loaded n_v disk:
+    the production layout (element arrays packed in the interleaved order), the same order
+    unpacked (the layout before session 7), and the body-sorted order."""
     sim = loaded_sim(nv)
     ne = sim.ne
     npoints = int(sim.npts[:ne].sum())
@@ -58,11 +74,14 @@ def kernel_ns(nv, sweeps):
     ncol = interleaved_order(ne, sim.ea, sim.eb, sim.nb, inter)
     sorted_ = np.arange(ne, dtype=np.int64)
     time_sweeps(sim, inter, 10, 1)  # compile
+    t_p = time_sweeps(sim, inter, sweeps, packed=True)
     t_i = time_sweeps(sim, inter, sweeps)
     t_s = time_sweeps(sim, sorted_, sweeps)
+    per = lambda t, n: t * 1e9 / (sweeps * n)  # noqa: E731
     return dict(nv=nv, elements=ne, points=npoints, colours=ncol, sweeps=sweeps,
-                ns_element=t_i * 1e9 / (sweeps * ne), ns_point=t_i * 1e9 / (sweeps * npoints),
-                ns_element_sorted=t_s * 1e9 / (sweeps * ne), ns_point_sorted=t_s * 1e9 / (sweeps * npoints))
+                ns_element=per(t_p, ne), ns_point=per(t_p, npoints),
+                ns_element_unpacked=per(t_i, ne), ns_point_unpacked=per(t_i, npoints),
+                ns_element_sorted=per(t_s, ne), ns_point_sorted=per(t_s, npoints))
 
 
 def main():
@@ -73,9 +92,10 @@ def main():
     args = ap.parse_args()
     k = kernel_ns(args.nv, args.sweeps)
     print(f"n_v = {args.nv}: {k['elements']} contact elements ({k['points']} contact points, {k['colours']} colours), {args.sweeps} sweeps, best of 5")
-    print(f"  interleaved order : {k['ns_element']:6.1f} ns per element update, {k['ns_point']:6.1f} ns per contact point")
-    print(f"  body-sorted order : {k['ns_element_sorted']:6.1f} ns per element update, {k['ns_point_sorted']:6.1f} ns per contact point")
-    print(f"  ratio sorted / interleaved = {k['ns_element_sorted'] / k['ns_element']:.2f}")
+    print(f"  interleaved, packed (production): {k['ns_element']:6.1f} ns per element update, {k['ns_point']:6.1f} ns per contact point")
+    print(f"  interleaved, unpacked           : {k['ns_element_unpacked']:6.1f} ns per element update, {k['ns_point_unpacked']:6.1f} ns per contact point")
+    print(f"  body-sorted order               : {k['ns_element_sorted']:6.1f} ns per element update, {k['ns_point_sorted']:6.1f} ns per contact point")
+    print(f"  speed-up of packing = {k['ns_element_unpacked'] / k['ns_element']:.2f}")
     tess = generate(0.01, n_v=args.crush_nv, lam=0.8, seed=1)
     for label, kw in (("default (NNCG)", {}), ("plain NLGS", dict(accel="none"))):
         t = time.perf_counter()

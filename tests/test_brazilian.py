@@ -175,6 +175,42 @@ def test_determinism(disk40):
         assert a.summary[k] == b.summary[k]
 
 
+def test_packed_solve_is_bit_identical_to_the_unpacked_sweep(disk50):
+    """Simulation.step gathers the element arrays into the sweep order before NLGS (cache
+    locality): the same updates in the same order, so impulses, velocities and solver
+    record equal those of sweeping the unpacked arrays through the order. Checked on
+    states with sides at a tensile or friction limit (near the peak) and after breaks."""
+    from bcm.brazilian import build
+    from bcm.simulation import apply_all
+    from bcm.solver import nlgs
+
+    sim = build(disk50, CrushParams(mu_s=0.1))[0].compile()
+    checked = 0
+    broke = False
+    for step in range(1, 3000):
+        if step % 200 == 0 or (broke and checked < 6):
+            sim.prepare_step()
+            ne = sim.ne
+            o = sim.order[:ne]
+            assert not np.array_equal(o, np.arange(ne))  # the gather is not the identity
+            s = sim.s
+            vel0 = sim.vfree.copy()
+            apply_all(ne, sim.ea, sim.eb, sim.J, sim.r, vel0, sim.inv_m)
+            r_u, vel_u = sim.r.copy(), vel0.copy()
+            out_u = nlgs(ne, sim.order, sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu, r_u,
+                         vel_u, sim.inv_m, s.tol, s.max_sweeps, s.check_every, False, s.vscale, 1.0, 1)
+            vel_p = vel0.copy()
+            out_p = sim._solve(ne, vel_p)
+            assert tuple(out_p) == tuple(out_u)
+            assert np.array_equal(sim.r[:ne], r_u[:ne]) and np.array_equal(vel_p, vel_u)
+            checked += 1
+        info = sim.step()
+        broke = broke or info.n_broken_now > 0
+        if sim.n_components > 1 and checked >= 6:
+            break
+    assert broke and checked >= 6
+
+
 def test_starved_solver_is_flagged_not_accepted(disk40):
     """A tiny sweep cap is reported as non-converged steps; strict mode raises."""
     res = crush(disk40, CrushParams(mu_s=0.3, max_sweeps=5, max_steps=30))
