@@ -64,6 +64,11 @@ def mprgp(Amv, q, x, lo, hi, abar, tol, maxit, wnu, gamma=1.0):
         beta = np.where(lo == hi, 0.0, np.where(x <= lo, np.minimum(g, 0.0), np.where(x >= hi, np.maximum(g, 0.0), 0.0)))
         return phi, beta
 
+    def max_step(x, d):
+        # the largest a with lo <= x - a d <= hi
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return min(np.where(d > 0, (x - lo) / d, np.inf).min(), np.where(d < 0, (x - hi) / d, np.inf).min())
+
     phi, beta = split(x, g)
     p = phi.copy()
     it = 0
@@ -79,10 +84,7 @@ def mprgp(Amv, q, x, lo, hi, abar, tol, maxit, wnu, gamma=1.0):
             if pAp <= 0.0:
                 break
             acg = (g @ p) / pAp
-            with np.errstate(divide="ignore", invalid="ignore"):
-                af_l = np.where(p > 0, (x - lo) / p, np.inf)
-                af_h = np.where(p < 0, (x - hi) / p, np.inf)
-            af = min(af_l.min(), af_h.min())
+            af = max_step(x, p)
             if acg <= af:  # conjugate gradient step
                 x = x - acg * p
                 g = g - acg * Ap
@@ -101,11 +103,7 @@ def mprgp(Amv, q, x, lo, hi, abar, tol, maxit, wnu, gamma=1.0):
             d = beta
             Ad = Amv(d)
             nmv += 1
-            a = (g @ d) / (d @ Ad)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                af_l = np.where(d > 0, (x - lo) / d, np.inf)
-                af_h = np.where(d < 0, (x - hi) / d, np.inf)
-            a = min(a, af_l.min(), af_h.min())
+            a = min((g @ d) / (d @ Ad), max_step(x, d))
             x = x - a * d
             g = g - a * Ad
             phi, beta = split(x, g)
