@@ -23,7 +23,8 @@ whose convergence test on a plain sweep is what the engine accepts.
 
 The probe compares the cost of that pair with NNCG from the engine's warm start, in sweep
 equivalents: one W product counts as ``mv_cost`` sweeps, a measured ratio of the two times
-(scipy CSR product against one packed Numba sweep). It also reports the top platen's impulse.
+(scipy CSR product against one Numba sweep, unpacked as in `probe_krylov.run_nlgs`, i.e. ~15 % slower
+than the engine's packed sweep: the counts in sweeps are a little low). It also reports the top platen's impulse.
 
     python benchmarks/probe_mprgp.py [--nv 500] [--steps 300,900,1100,1160]
 """
