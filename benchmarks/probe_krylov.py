@@ -63,6 +63,12 @@ def row_system(sim):
     return rows, H, W
 
 
+def free_row_velocity(sim, rows, H):
+    """Relative velocity of each row at zero impulse (m/s): H v_free, plus the gap term of the normal rows."""
+    gv = np.array([sim.gv[e, k] if k < 2 else 0.0 for e, k in rows])
+    return H @ sim.vfree.reshape(-1) + gv
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--nv", type=int, default=500)
@@ -79,8 +85,7 @@ def main(argv=None):
     r0 = sim.r[: sim.ne].copy()
     rows, H, W = row_system(sim)
     pick = lambda r: np.array([r[e, k] for e, k in rows])  # noqa: E731
-    gv = np.array([sim.gv[e, k] if k < 2 else 0.0 for e, k in rows])
-    u_free = H @ sim.vfree.reshape(-1) + gv
+    u_free = free_row_velocity(sim, rows, H)
     top = sim.walls[1]
     top_rows = np.array([sim.ea[e] == top and k < 2 for e, k in rows])
 

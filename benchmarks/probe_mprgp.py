@@ -42,7 +42,7 @@ import scipy.sparse as sp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from probe_krylov import row_system, run_nlgs  # noqa: E402
+from probe_krylov import free_row_velocity, row_system, run_nlgs  # noqa: E402
 
 from bcm.brazilian import CrushParams, build  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
@@ -121,11 +121,9 @@ def probe_state(sim, mv_cost, inner_tols, tol=1e-7):
     el = np.array([e for e, _ in rows])
     kk = np.array([k for _, k in rows])
     normal = kk < 2
-    gv = np.array([sim.gv[e, k] if k < 2 else 0.0 for e, k in rows])
-    q = H @ sim.vfree.reshape(-1) + gv
+    q = free_row_velocity(sim, rows, H)
     c = sim.coh[el]
     mu = sim.mu[el]
-    npts = sim.npts[el]
     top = sim.walls[1]
     top_rows = (sim.ea[el] == top) & normal
 
@@ -137,7 +135,7 @@ def probe_state(sim, mv_cost, inner_tols, tol=1e-7):
     def pick(r):
         return r[el, kk]
 
-    # Jacobi scaling: y = D^½ x, Ã = D^-½ W D^-½ (unit diagonal); Gershgorin bound for |Ã|
+    # Jacobi scaling: y = D^½ x, Ã = D^-½ W D^-½ (unit diagonal)
     dW = W.diagonal()
     s_ = 1.0 / np.sqrt(dW)
     At = (sp.diags(s_) @ W @ sp.diags(s_)).tocsr()
