@@ -71,7 +71,11 @@ def test_chain_writes_every_figure_and_table(wf):
     cost = pd.read_csv(wf / "results/tables/run_cost.csv")
     assert cost.crushes.sum() == 39 and set(cost.figure) <= set(FIGS) and (cost.cpu_hours > 0).all()
     assert abs(cost.share.sum() - 1.0) < 1e-4  # written to 6 significant digits
-    assert "crushes," in (wf / "results/run_cost.md").read_text()
+    report = (wf / "results/run_cost.md").read_text()
+    assert "crushes," in report and "## Where the time goes" in report and "## On more cores" in report
+    # every crush's time is in exactly one phase or outside the steps: the shares add up to 1
+    shares = cost[[c for c in cost.columns if c.startswith("share_")]]
+    assert shares.shape[1] == 5 and ((shares.sum(axis=1) - 1.0).abs() < 1e-4).all()
     # the smoke wall time (issue 3: < 5 min on 2 cores) is reported, not asserted: a timing is a
     # benchmark's job, and a loaded CI machine is not this one
     print(f"smoke chain: {(wf / 'smoke_wall_time.txt').read_text().strip()} s")

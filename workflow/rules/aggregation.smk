@@ -67,6 +67,15 @@ rule run_cost:
         data=expand(
             "results/aggregate/{fig}.parquet", fig=[f for f in FIGURES if f != "fig1"]
         ),
+        # every run's series, once, for the profile of where the time goes
+        series=sorted(
+            {
+                f
+                for fig in FIGURES
+                if fig != "fig1"
+                for f in fig_run_files(fig, "series.parquet")
+            }
+        ),
         script="workflow/scripts/run_cost.py",
     output:
         table="results/tables/run_cost.csv",

@@ -8,6 +8,17 @@ unbonded contact (a time-step check), and the fitted cost exponent (wall ∝ n_c
 is counted once, under the first figure that uses it. The wall times are those of the runs'
 original computation (a cache hit carries the time its result took to compute), measured inside
 the crush loop: Python start-up and Numba loading (a few seconds per job) are not included.
+
+Where the time goes (from each run's series, whose per-step ``wall_time`` sums to the run's
+``solve_time``): every load step is put in one phase, in this order of precedence
+* after the peak: steps after ``peak_step``;
+* damage before the peak: a bond is already broken (``broken > 0``);
+* near the peak, intact: σ_F >= 0.9 σp;
+* loading: the rest (σ_F < 0.9 σp, no bond broken).
+What lies outside the steps (tessellation loading, limit analysis, writing) is ``wall_time -
+solve_time``. And what the same crushes would take on c cores: a longest-first schedule of the
+runs' wall times (no Snakemake overhead, tessellations not counted), against the lower bound
+max(CPU time / c, longest crush).
 """
 import os
 
@@ -15,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 COLS = ["run", "wall_time", "total_sweeps", "n_steps", "n_cells", "status", "nonconverged_steps_to_peak",
-        "max_overlap_over_d0"]
+        "max_overlap_over_d0", "peak_step", "sigma_p"]
 parts = []
 for path in snakemake.input.data:
     fig = os.path.basename(path).split(".")[0]
@@ -23,6 +34,41 @@ for path in snakemake.input.data:
     parts.append(df.reindex(columns=COLS).assign(figure=fig))  # runs from before the overlap record: NaN
 runs = pd.concat(parts, ignore_index=True).drop_duplicates("run", keep="first")
 total = float(runs.wall_time.sum())
+
+PHASES = ["loading", "near_peak_intact", "damage_to_peak", "after_peak"]
+_pre, _suf = "results/crush/", "/run.series.parquet"
+series_of = {p[len(_pre):-len(_suf)]: p for p in snakemake.input.series}
+missing = sorted(set(runs.run) - set(series_of))
+if missing:
+    raise SystemExit(f"run_cost: no series for {len(missing)} runs, e.g. {missing[0]!r}")
+
+
+def phase_costs(run, peak_step, sigma_p):
+    """(wall s, sweeps, steps) per phase of one run, in PHASES order."""
+    d = pd.read_parquet(series_of[run], columns=["step", "sigma_F", "broken", "sweeps", "wall_time"])
+    after = d.step.to_numpy() > peak_step
+    damage = ~after & (d.broken.to_numpy() > 0)
+    near = ~after & ~damage & (d.sigma_F.to_numpy() >= 0.9 * sigma_p)
+    loading = ~after & ~damage & ~near
+    out = []
+    for m in (loading, near, damage, after):
+        out += [float(d.wall_time.to_numpy()[m].sum()), float(d.sweeps.to_numpy()[m].sum()), int(m.sum())]
+    return out
+
+
+cols = [f"{k}_{p}" for p in PHASES for k in ("wall", "sweeps", "steps")]
+costs = pd.DataFrame([phase_costs(r.run, r.peak_step, r.sigma_p) for r in runs.itertuples()], columns=cols,
+                     index=runs.index)
+runs = pd.concat([runs, costs], axis=1)
+runs["wall_outside"] = (runs.wall_time - runs[[f"wall_{p}" for p in PHASES]].sum(axis=1)).clip(lower=0.0)
+
+
+def longest_first(times, cores):
+    """Makespan (s) of a longest-first schedule of independent jobs on ``cores`` cores."""
+    load = np.zeros(cores)
+    for t in sorted(times, reverse=True):
+        load[np.argmin(load)] += t
+    return float(load.max())
 rows = []
 for fig, g in runs.groupby("figure", sort=False):
     rows.append(dict(
@@ -34,6 +80,10 @@ for fig, g in runs.groupby("figure", sort=False):
         runs_nonconverged_before_peak=int((g.nonconverged_steps_to_peak > 0).sum()),
         most_nonconverged_steps_before_peak=int(g.nonconverged_steps_to_peak.max()),
         largest_overlap_over_d0=float(g.max_overlap_over_d0.max()),
+        **{f"share_{p}": g[f"wall_{p}"].sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan
+           for p in PHASES + ["outside"]},
+        **{f"sweeps_per_step_{p}": g[f"sweeps_{p}"].sum() / g[f"steps_{p}"].sum() if g[f"steps_{p}"].sum() else np.nan
+           for p in PHASES},
     ))
 table = pd.DataFrame(rows)
 failed = runs[(runs.status == "failed") & (runs.wall_time > 0)]
@@ -61,7 +111,31 @@ for r in table.itertuples():
     )
 lines += ["", "A run shared by several figures is counted under the first. Wall times are measured inside the "
           "crush loop (no Python start-up or Numba loading) and are those of the original computation, "
-          "also for results taken from the cache.", ""]
+          "also for results taken from the cache.", "",
+          "## Where the time goes", "",
+          "Share of each figure's CPU time by phase of the crush (sweeps per step in brackets): loading "
+          "(σ_F < 0.9 σp, no bond broken), near the peak with no bond broken, damage before the peak (a bond "
+          "broken, up to the peak step), after the peak, and outside the load steps.", "",
+          "| figure | loading | near the peak, intact | damage before the peak | after the peak | outside the steps |",
+          "|---|---|---|---|---|---|"]
+for r in table.itertuples():
+    cells = [f"{100 * getattr(r, 'share_' + p):.0f} % ({getattr(r, 'sweeps_per_step_' + p):.0f})"
+             if np.isfinite(getattr(r, "sweeps_per_step_" + p)) else f"{100 * getattr(r, 'share_' + p):.0f} % (–)"
+             for p in PHASES]
+    lines.append(f"| {r.figure} | " + " | ".join(cells) + f" | {100 * r.share_outside:.0f} % |")
+allr = runs[[f"wall_{p}" for p in PHASES] + ["wall_outside"]].sum() / total if total > 0 else None
+if allr is not None:
+    lines += ["", "All figures: " + ", ".join(f"{n} {100 * v:.0f} %" for n, v in zip(
+        ["loading", "near the peak, intact", "damage before the peak", "after the peak", "outside the steps"], allr)) + "."]
+longest = float(runs.wall_time.max())
+lines += ["", "## On more cores", "",
+          f"The same crushes as independent jobs, longest first (an estimate: Snakemake's own order, its "
+          f"overhead and the tessellations are not counted). The longest crush takes {longest / 60:.1f} min, "
+          f"so no number of cores brings the run below that.", "",
+          "| cores | longest-first schedule (h) | lower bound max(CPU/c, longest) (h) |", "|---|---|---|"]
+for c in (1, 2, 4, 8, 16, 32, 64, 128):
+    lines.append(f"| {c} | {longest_first(runs.wall_time, c) / 3600:.3g} | {max(total / c, longest) / 3600:.3g} |")
+lines.append("")
 with open(snakemake.output.report, "w") as f:
     f.write("\n".join(lines))
 with open(snakemake.log[0], "w") as log:
