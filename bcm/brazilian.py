@@ -297,6 +297,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     st = _RunState(y_top0=float(sim.pos[top, 1]), ncomp_prev=sim.n_components)
     status = "max_steps"
     t_start = time.perf_counter()
+    cpu_start = time.process_time()  # this process's CPU time: the cost, whatever else runs on the cores
     bar = _Progress(progress)
     capped_from = None  # (checkpoint of sim and run state) while the post-peak cap is on
     cap_allowed = params.post_peak_sweeps is not None
@@ -366,8 +367,9 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
             sim.s.max_sweeps = min(params.post_peak_sweeps, params.max_sweeps)
     bar.close()
     wall = time.perf_counter() - t_start
+    cpu = time.process_time() - cpu_start
     series = pd.DataFrame(st.rows)
-    summary = _summary(tess, params, k, sim, series, st.peak_step, status, wall)
+    summary = _summary(tess, params, k, sim, series, st.peak_step, status, wall, cpu)
     summary["post_peak_capped_steps"] = int(series.capped.sum()) if len(series) else 0
     summary["post_peak_rewinds"] = rewinds
     network = None
@@ -378,7 +380,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     return CrushResult(series, summary, network, bonds)
 
 
-def _summary(tess, params, k, sim, series, peak_step, status, wall):
+def _summary(tess, params, k, sim, series, peak_step, status, wall, cpu):
     import numba
 
     pre = series[series.step <= peak_step] if peak_step >= 0 else series
@@ -412,6 +414,7 @@ def _summary(tess, params, k, sim, series, peak_step, status, wall):
         # rigid contacts: overlap of unbonded contacts beyond round-off means too large a time step
         max_overlap_over_d0=float(series.overlap.max() / k["d0"]) if len(series) else 0.0,
         wall_time=float(wall),
+        cpu_time=float(cpu),  # s of CPU used by the crush loop; wall_time minus this is waiting for a core
         solve_time=float(series.wall_time.sum()),
         n_cells=int(tess.n_cells),
         tessellation=dict(tess.params),

@@ -228,6 +228,8 @@ def test_summary_and_snapshots(disk40):
         assert k in s
     assert set(s["params"]) == set(CrushParams.names())
     assert s["bonds"] == len(disk40.sides.cell_i)
+    # the crush loop's own CPU time (single-threaded): positive and within its wall time
+    assert 0.0 < s["cpu_time"] <= s["wall_time"] * 1.01 + 1e-3
     net = res.network
     assert set(net.snapshot) == {"peak", "pre_rupture"}
     peak = net[net.snapshot == "peak"]

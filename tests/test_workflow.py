@@ -69,7 +69,9 @@ def test_chain_writes_every_figure_and_table(wf):
     assert "| quantity | ours | interval | paper |" in text and "Weibull m" in text
     # the cost table counts every crush of the plan once (39 in the smoke config), under the figures
     cost = pd.read_csv(wf / "results/tables/run_cost.csv")
-    assert cost.crushes.sum() == 39 and set(cost.figure) <= set(FIGS) and (cost.cpu_hours > 0).all()
+    assert cost.crushes.sum() == 39 and set(cost.figure) <= set(FIGS) and (cost.wall_hours > 0).all()
+    # the crushes record their CPU time, which cannot exceed their wall time by more than round-off
+    assert (cost.process_cpu_hours > 0).all() and (cost.process_cpu_hours <= cost.wall_hours * 1.01 + 1e-6).all()
     assert abs(cost.share.sum() - 1.0) < 1e-4  # written to 6 significant digits
     report = (wf / "results/run_cost.md").read_text()
     assert "crushes," in report and "## Where the time goes" in report and "## On more cores" in report

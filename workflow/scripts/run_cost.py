@@ -2,7 +2,8 @@
 
 Reads the per-figure aggregates (one row per run, with the run's own wall_time, total_sweeps and
 n_steps from its summary) and writes results/tables/run_cost.csv and results/run_cost.md:
-crushes, CPU time, share of the total, median and longest crush, cells, sweeps per step, the runs
+crushes, wall time and CPU time (``cpu_time``: what the crush process used, so it leaves out
+any wait for a core; NaN for runs from before that record), share of the total wall time, median and longest crush, cells, sweeps per step, the runs
 with a step that stopped at the sweep cap (max_sweeps) before the peak, the largest overlap of an
 unbonded contact (a time-step check), and the fitted cost exponent (wall ∝ n_cells^a over the runs that failed). A run used by several figures
 is counted once, under the first figure that uses it. The wall times are those of the runs'
@@ -17,8 +18,8 @@ Where the time goes (from each run's series, whose per-step ``wall_time`` sums t
 * loading: the rest (σ_F < 0.9 σp, no bond broken).
 What lies outside the steps (tessellation loading, limit analysis, writing) is ``wall_time -
 solve_time``. And what the same crushes would take on c cores: a longest-first schedule of the
-runs' wall times (no Snakemake overhead, tessellations not counted), against the lower bound
-max(CPU time / c, longest crush).
+runs' CPU times (their wall times for runs from before the ``cpu_time`` record; no Snakemake
+overhead, tessellations not counted), against the lower bound max(total / c, longest crush).
 """
 import os
 
@@ -26,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 COLS = ["run", "wall_time", "total_sweeps", "n_steps", "n_cells", "status", "nonconverged_steps_to_peak",
-        "max_overlap_over_d0", "peak_step", "sigma_p"]
+        "max_overlap_over_d0", "peak_step", "sigma_p", "cpu_time"]
 parts = []
 for path in snakemake.input.data:
     fig = os.path.basename(path).split(".")[0]
@@ -73,7 +74,8 @@ rows = []
 for fig, g in runs.groupby("figure", sort=False):
     rows.append(dict(
         figure=fig, crushes=len(g), failed=int((g.status == "failed").sum()),
-        cpu_hours=g.wall_time.sum() / 3600.0, share=g.wall_time.sum() / total if total > 0 else np.nan,
+        wall_hours=g.wall_time.sum() / 3600.0, share=g.wall_time.sum() / total if total > 0 else np.nan,
+        process_cpu_hours=g.cpu_time.sum() / 3600.0 if g.cpu_time.notna().all() else np.nan,
         median_crush_s=float(g.wall_time.median()), longest_crush_s=float(g.wall_time.max()),
         cells_min=int(g.n_cells.min()), cells_max=int(g.n_cells.max()),
         sweeps_per_step=float(g.total_sweeps.sum() / max(g.n_steps.sum(), 1)),
@@ -93,19 +95,28 @@ if failed.n_cells.nunique() >= 2:
 else:
     fit = "too few distinct sizes among the failed runs for a cost exponent"
 table.to_csv(snakemake.output.table, index=False, float_format="%.6g")
+if runs.cpu_time.notna().all() and total > 0:
+    cpu_total = float(runs.cpu_time.sum())
+    cpu_line = (f"The crush processes used {cpu_total / 3600.0:.3g} h of CPU ({100 * cpu_total / total:.0f} % of their "
+                f"wall time; the rest is time spent waiting for a core, so the CPU time is the cost to price with).")
+else:
+    cpu_line = ("Some runs predate the CPU-time record (`cpu_time` in the summary): their wall time includes any "
+                "wait for a core, so on a shared machine it overstates the cost.")
 lines = [
     "# What the crushes cost",
     "",
-    f"{len(runs)} crushes, {total / 3600.0:.3g} CPU hours in all (the sum of the runs' own wall times; "
+    f"{len(runs)} crushes, {total / 3600.0:.3g} h of crush wall time in all (the sum of the runs' own wall times; "
     f"on c cores the run takes at least that divided by c: {total / 7200.0:.3g} h on 2). {fit}.",
     "",
-    "| figure | crushes | failed | CPU h | share | median crush (s) | longest crush (s) | cells | sweeps/step "
+    cpu_line,
+    "",
+    "| figure | crushes | failed | wall h | CPU h | share | median crush (s) | longest crush (s) | cells | sweeps/step "
     "| runs with a step at the sweep cap before the peak (most steps in one run) | largest overlap / d0 |",
-    "|---|---|---|---|---|---|---|---|---|---|---|",
+    "|---|---|---|---|---|---|---|---|---|---|---|---|",
 ]
 for r in table.itertuples():
     lines.append(
-        f"| {r.figure} | {r.crushes} | {r.failed} | {r.cpu_hours:.3g} | {100 * r.share:.0f} % | "
+        f"| {r.figure} | {r.crushes} | {r.failed} | {r.wall_hours:.3g} | {f'{r.process_cpu_hours:.3g}' if np.isfinite(r.process_cpu_hours) else '–'} | {100 * r.share:.0f} % | "
         f"{r.median_crush_s:.1f} | {r.longest_crush_s:.1f} | {r.cells_min}–{r.cells_max} | {r.sweeps_per_step:.0f} "
         f"| {r.runs_nonconverged_before_peak} ({r.most_nonconverged_steps_before_peak}) | {r.largest_overlap_over_d0:.2g} |"
     )
@@ -127,16 +138,19 @@ allr = runs[[f"wall_{p}" for p in PHASES] + ["wall_outside"]].sum() / total if t
 if allr is not None:
     lines += ["", "All figures: " + ", ".join(f"{n} {100 * v:.0f} %" for n, v in zip(
         ["loading", "near the peak, intact", "damage before the peak", "after the peak", "outside the steps"], allr)) + "."]
-longest = float(runs.wall_time.max())
+has_cpu = bool(runs.cpu_time.notna().all())
+job_s = runs.cpu_time if has_cpu else runs.wall_time  # the cost of each crush, without waiting for a core
+longest = float(job_s.max())
 lines += ["", "## On more cores", "",
-          f"The same crushes as independent jobs, longest first (an estimate: Snakemake's own order, its "
-          f"overhead and the tessellations are not counted). The longest crush takes {longest / 60:.1f} min, "
-          f"so no number of cores brings the run below that.", "",
-          "| cores | longest-first schedule (h) | lower bound max(CPU/c, longest) (h) |", "|---|---|---|"]
+          f"The same crushes as independent jobs, longest first, at each run's "
+          f"{'CPU time' if has_cpu else 'wall time'} (an estimate: Snakemake's own order, its overhead and the "
+          f"tessellations are not counted). The longest crush takes {longest / 60:.1f} min, so no number of cores "
+          f"brings the run below that.", "",
+          "| cores | longest-first schedule (h) | lower bound max(total/c, longest) (h) |", "|---|---|---|"]
 for c in (1, 2, 4, 8, 16, 32, 64, 128):
-    lines.append(f"| {c} | {longest_first(runs.wall_time, c) / 3600:.3g} | {max(total / c, longest) / 3600:.3g} |")
+    lines.append(f"| {c} | {longest_first(job_s, c) / 3600:.3g} | {max(float(job_s.sum()) / c, longest) / 3600:.3g} |")
 lines.append("")
 with open(snakemake.output.report, "w") as f:
     f.write("\n".join(lines))
 with open(snakemake.log[0], "w") as log:
-    print(f"{len(runs)} crushes, {total / 3600.0:.3f} CPU h; {fit}", file=log)
+    print(f"{len(runs)} crushes, {total / 3600.0:.3f} h of crush wall time; {fit}", file=log)
