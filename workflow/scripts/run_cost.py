@@ -124,7 +124,7 @@ lines += ["", "A run shared by several figures is counted under the first. Wall 
           "crush loop (no Python start-up or Numba loading) and are those of the original computation, "
           "also for results taken from the cache.", "",
           "## Where the time goes", "",
-          "Share of each figure's CPU time by phase of the crush (sweeps per step in brackets): loading "
+          "Share of each figure's crush wall time by phase of the crush (sweeps per step in brackets): loading "
           "(σ_F < 0.9 σp, no bond broken), near the peak with no bond broken, damage before the peak (a bond "
           "broken, up to the peak step), after the peak, and outside the load steps.", "",
           "| figure | loading | near the peak, intact | damage before the peak | after the peak | outside the steps |",
