@@ -76,8 +76,11 @@ def test_chain_writes_every_figure_and_table(wf):
     report = (wf / "results/run_cost.md").read_text()
     assert "crushes," in report and "## Where the time goes" in report and "## On more cores" in report
     # every crush's time is in exactly one phase or outside the steps: the shares add up to 1
-    shares = cost[[c for c in cost.columns if c.startswith("share_")]]
-    assert shares.shape[1] == 5 and ((shares.sum(axis=1) - 1.0).abs() < 1e-4).all()
+    shares = cost[[f"share_{p}" for p in ("loading", "near_peak_intact", "damage_to_peak", "after_peak", "outside")]]
+    assert ((shares.sum(axis=1) - 1.0).abs() < 1e-4).all()
+    # and the steps at the sweep cap or within 1 % of the peak are a part of it
+    assert ((cost.at_sweep_cap_share >= 0) & (cost.at_sweep_cap_share <= 1 + 1e-6)).all()
+    assert ((cost.within_1pct_of_peak_share > 0) & (cost.within_1pct_of_peak_share <= 1 + 1e-6)).all()
     # the smoke wall time (issue 3: < 5 min on 2 cores) is reported, not asserted: a timing is a
     # benchmark's job, and a loaded CI machine is not this one
     print(f"smoke chain: {(wf / 'smoke_wall_time.txt').read_text().strip()} s")

@@ -17,7 +17,8 @@ Where the time goes (from each run's series, whose per-step ``wall_time`` sums t
 * near the peak, intact: σ_F >= 0.9 σp;
 * loading: the rest (σ_F < 0.9 σp, no bond broken).
 What lies outside the steps (tessellation loading, limit analysis, writing) is ``wall_time -
-solve_time``. And what the same crushes would take on c cores: a longest-first schedule of the
+solve_time``. Across the phases it also gives the share of the steps with σ_F within 1 % of σp
+and of the steps that stopped at the sweep cap (max_sweeps) without converging. And what the same crushes would take on c cores: a longest-first schedule of the
 runs' CPU times (their wall times for runs from before the ``cpu_time`` record; no Snakemake
 overhead, tessellations not counted), against the lower bound max(total / c, longest crush).
 """
@@ -45,8 +46,9 @@ if missing:
 
 
 def phase_costs(run, peak_step, sigma_p):
-    """(wall s, sweeps, steps) per phase of one run, in PHASES order."""
-    d = pd.read_parquet(series_of[run], columns=["step", "sigma_F", "broken", "sweeps", "wall_time"])
+    """(wall s, sweeps, steps) per phase of one run, in PHASES order; then the wall s of the steps that
+    stopped at the sweep cap (max_sweeps, not the post-peak cap) and of those within 1 % of σp."""
+    d = pd.read_parquet(series_of[run], columns=["step", "sigma_F", "broken", "sweeps", "wall_time", "converged", "capped"])
     after = d.step.to_numpy() > peak_step
     damage = ~after & (d.broken.to_numpy() > 0)
     near = ~after & ~damage & (d.sigma_F.to_numpy() >= 0.9 * sigma_p)
@@ -54,10 +56,12 @@ def phase_costs(run, peak_step, sigma_p):
     out = []
     for m in (loading, near, damage, after):
         out += [float(d.wall_time.to_numpy()[m].sum()), float(d.sweeps.to_numpy()[m].sum()), int(m.sum())]
-    return out
+    at_cap = ~d.converged.to_numpy() & ~d.capped.to_numpy()
+    top = d.sigma_F.to_numpy() >= 0.99 * sigma_p
+    return out + [float(d.wall_time.to_numpy()[at_cap].sum()), float(d.wall_time.to_numpy()[top].sum())]
 
 
-cols = [f"{k}_{p}" for p in PHASES for k in ("wall", "sweeps", "steps")]
+cols = [f"{k}_{p}" for p in PHASES for k in ("wall", "sweeps", "steps")] + ["wall_at_sweep_cap", "wall_within_1pct"]
 costs = pd.DataFrame([phase_costs(r.run, r.peak_step, r.sigma_p) for r in runs.itertuples()], columns=cols,
                      index=runs.index)
 runs = pd.concat([runs, costs], axis=1)
@@ -70,6 +74,8 @@ def longest_first(times, cores):
     for t in sorted(times, reverse=True):
         load[np.argmin(load)] += t
     return float(load.max())
+
+
 rows = []
 for fig, g in runs.groupby("figure", sort=False):
     rows.append(dict(
@@ -84,6 +90,8 @@ for fig, g in runs.groupby("figure", sort=False):
         largest_overlap_over_d0=float(g.max_overlap_over_d0.max()),
         **{f"share_{p}": g[f"wall_{p}"].sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan
            for p in PHASES + ["outside"]},
+        at_sweep_cap_share=g.wall_at_sweep_cap.sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan,
+        within_1pct_of_peak_share=g.wall_within_1pct.sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan,
         **{f"sweeps_per_step_{p}": g[f"sweeps_{p}"].sum() / g[f"steps_{p}"].sum() if g[f"steps_{p}"].sum() else np.nan
            for p in PHASES},
     ))
@@ -126,14 +134,18 @@ lines += ["", "A run shared by several figures is counted under the first. Wall 
           "## Where the time goes", "",
           "Share of each figure's crush wall time by phase of the crush (sweeps per step in brackets): loading "
           "(σ_F < 0.9 σp, no bond broken), near the peak with no bond broken, damage before the peak (a bond "
-          "broken, up to the peak step), after the peak, and outside the load steps.", "",
-          "| figure | loading | near the peak, intact | damage before the peak | after the peak | outside the steps |",
-          "|---|---|---|---|---|---|"]
+          "broken, up to the peak step), after the peak, and outside the load steps. The last two columns cut "
+          "across the phases: the steps with σ_F within 1 % of σp, and the steps that stopped at the sweep cap "
+          "(max_sweeps) unconverged.", "",
+          "| figure | loading | near the peak, intact | damage before the peak | after the peak | outside the steps "
+          "| within 1 % of σp (any phase) | in steps that stopped at the sweep cap |",
+          "|---|---|---|---|---|---|---|---|"]
 for r in table.itertuples():
     cells = [f"{100 * getattr(r, 'share_' + p):.0f} % ({getattr(r, 'sweeps_per_step_' + p):.0f})"
              if np.isfinite(getattr(r, "sweeps_per_step_" + p)) else f"{100 * getattr(r, 'share_' + p):.0f} % (–)"
              for p in PHASES]
-    lines.append(f"| {r.figure} | " + " | ".join(cells) + f" | {100 * r.share_outside:.0f} % |")
+    lines.append(f"| {r.figure} | " + " | ".join(cells) + f" | {100 * r.share_outside:.0f} % "
+                 f"| {100 * r.within_1pct_of_peak_share:.0f} % | {100 * r.at_sweep_cap_share:.0f} % |")
 allr = runs[[f"wall_{p}" for p in PHASES] + ["wall_outside"]].sum() / total if total > 0 else None
 if allr is not None:
     lines += ["", "All figures: " + ", ".join(f"{n} {100 * v:.0f} %" for n, v in zip(
