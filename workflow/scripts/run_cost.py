@@ -156,7 +156,7 @@ longest = float(job_s.max())
 lines += ["", "## On more cores", "",
           f"The same crushes as independent jobs, longest first, at each run's "
           f"{'CPU time' if has_cpu else 'wall time'} (an estimate: Snakemake's own order, its overhead and the "
-          f"tessellations are not counted). The longest crush takes {longest / 60:.1f} min, so no number of cores "
+          f"tessellations are not counted). The longest crush takes {f'{longest / 60:.1f} min' if longest >= 60 else f'{longest:.1f} s'}, so no number of cores "
           f"brings the run below that.", "",
           "| cores | longest-first schedule (h) | lower bound max(total/c, longest) (h) |", "|---|---|---|"]
 for c in (1, 2, 4, 8, 16, 32, 64, 128):
