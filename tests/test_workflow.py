@@ -78,6 +78,9 @@ def test_chain_writes_every_figure_and_table(wf):
     # every crush's time is in exactly one phase or outside the steps: the shares add up to 1
     shares = cost[[f"share_{p}" for p in ("loading", "near_peak_intact", "damage_to_peak", "after_peak", "outside")]]
     assert ((shares.sum(axis=1) - 1.0).abs() < 1e-4).all()
+    # ... and each load step of each run is counted in exactly one phase
+    steps = cost[[f"steps_{p}" for p in ("loading", "near_peak_intact", "damage_to_peak", "after_peak")]]
+    assert (steps.sum(axis=1) == cost.n_steps).all() and (cost.n_steps > 0).all()
     # and the steps at the sweep cap or within 1 % of the peak are a part of it
     assert ((cost.at_sweep_cap_share >= 0) & (cost.at_sweep_cap_share <= 1 + 1e-6)).all()
     assert ((cost.within_1pct_of_peak_share > 0) & (cost.within_1pct_of_peak_share <= 1 + 1e-6)).all()

@@ -16,11 +16,15 @@ Where the time goes (from each run's series, whose per-step ``wall_time`` sums t
 * damage before the peak: a bond is already broken (``broken > 0``);
 * near the peak, intact: σ_F >= 0.9 σp;
 * loading: the rest (σ_F < 0.9 σp, no bond broken).
-What lies outside the steps (tessellation loading, limit analysis, writing) is ``wall_time -
-solve_time``. Across the phases it also gives the share of the steps with σ_F within 1 % of σp
-and of the steps that stopped at the sweep cap (max_sweeps) without converging. And what the same crushes would take on c cores: a longest-first schedule of the
-runs' CPU times (their wall times for runs from before the ``cpu_time`` record; no Snakemake
-overhead, tessellations not counted), against the lower bound max(total / c, longest crush).
+For a run that did not fail, the "peak" is the largest σ_F it reached, usually its last steps.
+``wall_time - solve_time`` ("outside the steps") is the crush loop's own work between the solves:
+stresses, overlap and energy of each step, snapshots, the post-peak checkpoints and the steps
+that a rewind threw away (loading the tessellation, the limit analysis and writing the files lie
+outside ``wall_time`` altogether). Across the phases it also gives the share of the steps with
+σ_F within 1 % of σp and of the steps that stopped at the sweep cap (max_sweeps) without
+converging. And what the same crushes would take on c cores: a longest-first schedule of each
+run's CPU time (its wall time if it predates the ``cpu_time`` record; no Snakemake overhead,
+tessellations not counted), against the lower bound max(total / c, longest crush).
 """
 import os
 
@@ -38,8 +42,7 @@ runs = pd.concat(parts, ignore_index=True).drop_duplicates("run", keep="first")
 total = float(runs.wall_time.sum())
 
 PHASES = ["loading", "near_peak_intact", "damage_to_peak", "after_peak"]
-_pre, _suf = "results/crush/", "/run.series.parquet"
-series_of = {p[len(_pre):-len(_suf)]: p for p in snakemake.input.series}
+series_of = {os.path.relpath(os.path.dirname(p), "results/crush"): p for p in snakemake.input.series}
 missing = sorted(set(runs.run) - set(series_of))
 if missing:
     raise SystemExit(f"run_cost: no series for {len(missing)} runs, e.g. {missing[0]!r}")
@@ -90,6 +93,8 @@ for fig, g in runs.groupby("figure", sort=False):
         largest_overlap_over_d0=float(g.max_overlap_over_d0.max()),
         **{f"share_{p}": g[f"wall_{p}"].sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan
            for p in PHASES + ["outside"]},
+        n_steps=int(g.n_steps.sum()),
+        **{f"steps_{p}": int(g[f"steps_{p}"].sum()) for p in PHASES},
         at_sweep_cap_share=g.wall_at_sweep_cap.sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan,
         within_1pct_of_peak_share=g.wall_within_1pct.sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan,
         **{f"sweeps_per_step_{p}": g[f"sweeps_{p}"].sum() / g[f"steps_{p}"].sum() if g[f"steps_{p}"].sum() else np.nan
@@ -113,8 +118,8 @@ else:
 lines = [
     "# What the crushes cost",
     "",
-    f"{len(runs)} crushes, {total / 3600.0:.3g} h of crush wall time in all (the sum of the runs' own wall times; "
-    f"on c cores the run takes at least that divided by c: {total / 7200.0:.3g} h on 2). {fit}.",
+    f"{len(runs)} crushes, {total / 3600.0:.3g} h of crush wall time in all (the sum of the runs' own wall times, "
+    f"{total / 7200.0:.3g} h on 2 cores). {fit}.",
     "",
     cpu_line,
     "",
@@ -136,7 +141,7 @@ lines += ["", "A run shared by several figures is counted under the first. Wall 
           "(σ_F < 0.9 σp, no bond broken), near the peak with no bond broken, damage before the peak (a bond "
           "broken, up to the peak step), after the peak, and outside the load steps. The last two columns cut "
           "across the phases: the steps with σ_F within 1 % of σp, and the steps that stopped at the sweep cap "
-          "(max_sweeps) unconverged.", "",
+          "(max_sweeps) unconverged. For a run that did not fail the peak is the largest σ_F it reached.", "",
           "| figure | loading | near the peak, intact | damage before the peak | after the peak | outside the steps "
           "| within 1 % of σp (any phase) | in steps that stopped at the sweep cap |",
           "|---|---|---|---|---|---|---|---|"]
@@ -149,14 +154,18 @@ for r in table.itertuples():
 allr = runs[[f"wall_{p}" for p in PHASES] + ["wall_outside"]].sum() / total if total > 0 else None
 if allr is not None:
     lines += ["", "All figures: " + ", ".join(f"{n} {100 * v:.0f} %" for n, v in zip(
-        ["loading", "near the peak, intact", "damage before the peak", "after the peak", "outside the steps"], allr)) + "."]
-has_cpu = bool(runs.cpu_time.notna().all())
-job_s = runs.cpu_time if has_cpu else runs.wall_time  # the cost of each crush, without waiting for a core
+        ["loading", "near the peak, intact", "damage before the peak", "after the peak", "outside the steps"], allr))
+        + f"; across them, within 1 % of σp {100 * runs.wall_within_1pct.sum() / total:.0f} % and at the sweep cap "
+        f"{100 * runs.wall_at_sweep_cap.sum() / total:.0f} %."]
+n_wall_only = int(runs.cpu_time.isna().sum())
+job_s = runs.cpu_time.fillna(runs.wall_time)  # the cost of each crush, without waiting for a core where known
 longest = float(job_s.max())
+basis = ("CPU time" if n_wall_only == 0 else "wall time" if n_wall_only == len(runs)
+         else f"CPU time, or wall time for the {n_wall_only} runs without one")
 lines += ["", "## On more cores", "",
           f"The same crushes as independent jobs, longest first, at each run's "
-          f"{'CPU time' if has_cpu else 'wall time'} (an estimate: Snakemake's own order, its overhead and the "
-          f"tessellations are not counted). The longest crush takes {f'{longest / 60:.1f} min' if longest >= 60 else f'{longest:.1f} s'}, so no number of cores "
+          f"{basis}. This is an estimate: Snakemake's own order, its overhead and the "
+          f"tessellations are not counted. The longest crush takes {f'{longest / 60:.1f} min' if longest >= 60 else f'{longest:.1f} s'}, so no number of cores "
           f"brings the run below that.", "",
           "| cores | longest-first schedule (h) | lower bound max(total/c, longest) (h) |", "|---|---|---|"]
 for c in (1, 2, 4, 8, 16, 32, 64, 128):
