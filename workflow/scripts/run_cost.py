@@ -79,8 +79,17 @@ def longest_first(times, cores):
     return float(load.max())
 
 
+def fmt_hours(h):
+    return f"{h:.3g}" if np.isfinite(h) else "–"
+
+
 rows = []
 for fig, g in runs.groupby("figure", sort=False):
+    g_wall = g.wall_time.sum()
+
+    def frac(col):  # share of this figure's wall time
+        return g[col].sum() / g_wall if g_wall > 0 else np.nan
+
     rows.append(dict(
         figure=fig, crushes=len(g), failed=int((g.status == "failed").sum()),
         wall_hours=g.wall_time.sum() / 3600.0, share=g.wall_time.sum() / total if total > 0 else np.nan,
@@ -91,12 +100,11 @@ for fig, g in runs.groupby("figure", sort=False):
         runs_nonconverged_before_peak=int((g.nonconverged_steps_to_peak > 0).sum()),
         most_nonconverged_steps_before_peak=int(g.nonconverged_steps_to_peak.max()),
         largest_overlap_over_d0=float(g.max_overlap_over_d0.max()),
-        **{f"share_{p}": g[f"wall_{p}"].sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan
-           for p in PHASES + ["outside"]},
+        **{f"share_{p}": frac(f"wall_{p}") for p in PHASES + ["outside"]},
         n_steps=int(g.n_steps.sum()),
         **{f"steps_{p}": int(g[f"steps_{p}"].sum()) for p in PHASES},
-        at_sweep_cap_share=g.wall_at_sweep_cap.sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan,
-        within_1pct_of_peak_share=g.wall_within_1pct.sum() / g.wall_time.sum() if g.wall_time.sum() > 0 else np.nan,
+        at_sweep_cap_share=frac("wall_at_sweep_cap"),
+        within_1pct_of_peak_share=frac("wall_within_1pct"),
         **{f"sweeps_per_step_{p}": g[f"sweeps_{p}"].sum() / g[f"steps_{p}"].sum() if g[f"steps_{p}"].sum() else np.nan
            for p in PHASES},
     ))
@@ -129,7 +137,7 @@ lines = [
 ]
 for r in table.itertuples():
     lines.append(
-        f"| {r.figure} | {r.crushes} | {r.failed} | {r.wall_hours:.3g} | {f'{r.process_cpu_hours:.3g}' if np.isfinite(r.process_cpu_hours) else '–'} | {100 * r.share:.0f} % | "
+        f"| {r.figure} | {r.crushes} | {r.failed} | {r.wall_hours:.3g} | {fmt_hours(r.process_cpu_hours)} | {100 * r.share:.0f} % | "
         f"{r.median_crush_s:.1f} | {r.longest_crush_s:.1f} | {r.cells_min}–{r.cells_max} | {r.sweeps_per_step:.0f} "
         f"| {r.runs_nonconverged_before_peak} ({r.most_nonconverged_steps_before_peak}) | {r.largest_overlap_over_d0:.2g} |"
     )
