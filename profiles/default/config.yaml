@@ -11,3 +11,8 @@ max-checksum-file-size: 100000000
 printshellcmds: true
 keep-going: false
 rerun-incomplete: true
+# Snakemake's rate limiter (default 100/1s) wakes the scheduler every timespan, and each wake-up
+# re-evaluates every ready job (params, resources, input sizes). With hundreds of crushes waiting
+# for a core that took 15-30 % of a core in the full run (py-spy: JobScheduler.update_input_sizes).
+# A finished job wakes the scheduler anyway, so a 10 s timespan costs no throughput here.
+max-jobs-per-timespan: 50/10s
