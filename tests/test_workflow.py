@@ -89,6 +89,47 @@ def test_chain_writes_every_figure_and_table(wf):
     print(f"smoke chain: {(wf / 'smoke_wall_time.txt').read_text().strip()} s")
 
 
+def job_priorities(out):
+    """(rule, wildcards text, priority) of every job in a dry run's output."""
+    jobs = []
+    for block in re.split(r"^(?:local)?rule ", out, flags=re.M)[1:]:
+        rule = block.split(":", 1)[0]
+        wc = re.search(r"^\s+wildcards: (.*)$", block, re.M)
+        pr = re.search(r"^\s+priority: ([\d.e+-]+)$", block, re.M)
+        jobs.append((rule, wc.group(1) if wc else "", float(pr.group(1)) if pr else 0.0))
+    return jobs
+
+
+def test_crushes_are_prioritised_by_their_estimated_cost(wf):
+    # Snakemake starts the ready jobs of highest priority first; a crush's priority is its estimated
+    # wall time, so longer crushes start earlier; tessellations (seconds) go before every crush
+    _, out = smk(wf, "-n", "-c2", *SMOKE, "--forceall")
+    jobs = job_priorities(out)
+    tess = [p for r, _, p in jobs if r == "tessellate"]
+    crush = [(re.search(r"tess=(\S+), cp=mu([\d.]+)_", w).groups(), p) for r, w, p in jobs if r == "crush"]
+    assert len(crush) == 39 and tess and min(tess) > max(p for _, p in crush)
+    # the same disk: cost rises with mu_s above 0.4 (Fig 6, progressive damage), never falls
+    by_tess = {}
+    for (t, mu), p in crush:
+        by_tess.setdefault(t, []).append((float(mu), p))
+    fig6 = by_tess["d0.01_nv25_lam0.8_s101"]
+    assert [m for m, _ in sorted(fig6)] == [0.0, 0.5, 1.0]
+    assert [p for _, p in sorted(fig6)] == sorted(p for _, p in fig6) and sorted(fig6)[-1][1] > sorted(fig6)[0][1]
+    # the same mu_s and lambda: more cells, more cost
+    sized = sorted((int(m.group(2)), m.group(3), mu, p) for (t, mu), p in crush
+                   if (m := re.match(r"d([\d.]+)_nv(\d+)_lam([\d.]+)_s\d+$", t)))
+    groups = {}
+    for n, lam, mu, p in sized:
+        groups.setdefault((lam, mu), []).append((n, p))
+    assert any(len({n for n, _ in g}) > 1 for g in groups.values())
+    for g in groups.values():
+        assert [p for _, p in g] == sorted(p for _, p in g)
+    # and the chain's own run started every tessellation before the first crush
+    log = min((wf / ".snakemake" / "log").glob("*.snakemake.log"))
+    started = re.findall(r"^(?:local)?rule (tessellate|crush):", log.read_text(), re.M)
+    assert "crush" in started and "tessellate" not in started[started.index("crush"):]
+
+
 def test_second_run_does_nothing(wf):
     _, out = smk(wf, "-c2", *SMOKE)
     assert "Nothing to be done" in out

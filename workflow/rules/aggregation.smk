@@ -84,5 +84,8 @@ rule run_cost:
         "results/logs/run_cost.log",
     conda:
         "../envs/bcm.yaml"
+    params:
+        # each crush's scheduling priority (its estimated cost), to price the workflow's order
+        priority=CRUSH_PRIORITY,
     script:
         "../scripts/run_cost.py"

@@ -2,6 +2,7 @@
 # Every simulation determinant ends up in a rule's params: (README, "Caching, and forcing a recompute").
 import ast
 import hashlib
+import math
 import os
 import json
 import sys
@@ -233,3 +234,41 @@ strict_integers(
     config, os.path.join(workflow.basedir, "workflow/schemas/config.schema.yaml")
 )
 _plan()
+
+
+# Scheduling: longest crushes first. Snakemake starts the ready jobs of highest priority first, so
+# a crush's priority is its estimated wall time and the run approaches a longest-first schedule:
+# on many cores the long crushes no longer start last and keep one core busy after the others
+# have finished (results/run_cost.md, "On more cores", measures the difference). The estimate is
+# a least-squares fit of log(wall time) over the first 208 crushes of the full config.yaml run
+# (commit b0a66c0), Spearman rank correlation 0.87 with their measured times; only its order
+# matters, so a machine twice as fast needs no new fit. Tessellations go before every crush:
+# they take seconds, and a long crush must not wait for its disk behind shorter crushes.
+def estimated_crush_s(rid):
+    """Estimated wall time (s, one core) of crush ``rid``: 0.0362 s · n_v^1.30 · exp(−0.66 λ)
+    · exp(4.29 max(μs − 0.4, 0)). Cost grows with the cells and steeply with μs above 0.4 (Fig 6:
+    progressive damage before the peak, runs that do not fail); random packings (λ = 0) take
+    longer than regular ones at the same n_v."""
+    spec, crush = TESS[RUNS[rid]["tess"]], RUNS[rid]["crush"]
+    n_v = spec["n_v"]
+    if n_v is None:
+        n_v = disk_size(
+            spec["d"],
+            d0=spec["d0"],
+            boundary_sides=spec["boundary_sides"],
+            pole=spec["pole"],
+        )[2]
+    return math.exp(
+        -3.318
+        + 1.302 * math.log(n_v)
+        - 0.663 * spec["lam"]
+        + 4.286 * max(crush["mu_s"] - 0.4, 0.0)
+    )
+
+
+CRUSH_PRIORITY = {rid: round(estimated_crush_s(rid), 1) for rid in RUNS}
+TESS_PRIORITY = 1.0 + max(CRUSH_PRIORITY.values(), default=0.0)
+
+
+def crush_priority(wildcards):
+    return CRUSH_PRIORITY[f"{wildcards.tess}/{wildcards.cp}"]

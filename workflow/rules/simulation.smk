@@ -21,6 +21,7 @@ rule crush:
     log:
         "results/logs/crush/{tess}/{cp}.log",
     cache: "omit-software"
+    priority: crush_priority
     conda:
         "../envs/bcm.yaml"
     resources:

@@ -11,6 +11,7 @@ rule tessellate:
     log:
         "results/logs/tess/{tess}.log",
     cache: "omit-software"
+    priority: TESS_PRIORITY
     conda:
         "../envs/bcm.yaml"
     params:

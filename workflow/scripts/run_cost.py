@@ -22,9 +22,12 @@ stresses, overlap and energy of each step, snapshots, the post-peak checkpoints 
 that a rewind threw away (loading the tessellation, the limit analysis and writing the files lie
 outside ``wall_time`` altogether). Across the phases it also gives the share of the steps with
 σ_F within 1 % of σp and of the steps that stopped at the sweep cap (max_sweeps) without
-converging. And what the same crushes would take on c cores: a longest-first schedule of each
-run's CPU time (its wall time if it predates the ``cpu_time`` record; no Snakemake overhead,
-tessellations not counted), against the lower bound max(total / c, longest crush).
+converging. And what the same crushes would take on c cores, from each run's CPU time (its wall
+time if it predates the ``cpu_time`` record; no Snakemake overhead, tessellations not counted):
+started in the workflow's order (highest ``snakemake.params.priority``, the estimated cost, first:
+what Snakemake does once every crush is ready), longest first (the measured times known in
+advance), and in random orders (what Snakemake did without priorities), against the lower bound
+max(total / c, longest crush).
 """
 import os
 
@@ -71,12 +74,17 @@ runs = pd.concat([runs, costs], axis=1)
 runs["wall_outside"] = (runs.wall_time - runs[[f"wall_{p}" for p in PHASES]].sum(axis=1)).clip(lower=0.0)
 
 
-def longest_first(times, cores):
-    """Makespan (s) of a longest-first schedule of independent jobs on ``cores`` cores."""
+def list_schedule(times, cores):
+    """Makespan (s) of independent jobs started in the given order, each on the first free core."""
     load = np.zeros(cores)
-    for t in sorted(times, reverse=True):
+    for t in times:
         load[np.argmin(load)] += t
     return float(load.max())
+
+
+def longest_first(times, cores):
+    """Makespan (s) of a longest-first schedule of independent jobs on ``cores`` cores."""
+    return list_schedule(sorted(times, reverse=True), cores)
 
 
 def fmt_hours(h):
@@ -170,14 +178,28 @@ job_s = runs.cpu_time.fillna(runs.wall_time)  # the cost of each crush, without 
 longest = float(job_s.max())
 basis = ("CPU time" if n_wall_only == 0 else "wall time" if n_wall_only == len(runs)
          else f"CPU time, or wall time for the {n_wall_only} runs without one")
+priority = runs.run.map(snakemake.params.priority)
+if priority.isna().any():
+    raise SystemExit(f"run_cost: no priority for run {runs.run[priority.isna()].iloc[0]!r}")
+in_workflow_order = job_s.to_numpy()[np.lexsort((runs.run.to_numpy(), -priority.to_numpy()))]
+rank_corr = float(priority.rank().corr(job_s.rank())) if len(runs) > 1 else np.nan
+rng = np.random.default_rng(0)  # fixed: the report is deterministic
+shuffled = [rng.permutation(job_s.to_numpy()) for _ in range(100)]
 lines += ["", "## On more cores", "",
-          f"The same crushes as independent jobs, longest first, at each run's "
-          f"{basis}. This is an estimate: Snakemake's own order, its overhead and the "
-          f"tessellations are not counted. The longest crush takes {f'{longest / 60:.1f} min' if longest >= 60 else f'{longest:.1f} s'}, so no number of cores "
-          f"brings the run below that.", "",
-          "| cores | longest-first schedule (h) | lower bound max(total/c, longest) (h) |", "|---|---|---|"]
+          f"The same crushes as independent jobs at each run's {basis}, each started on the first free core: in the "
+          f"workflow's order (a crush's Snakemake priority is its estimated cost, workflow/rules/common.smk; rank "
+          f"correlation with the measured cost {rank_corr:.2f}), longest first by the measured cost (the best this "
+          f"kind of schedule can do), and in 100 random orders (mean and worst; what Snakemake does without "
+          f"priorities). This is an estimate: Snakemake's overhead and the tessellations are not counted. The "
+          f"longest crush takes {f'{longest / 60:.1f} min' if longest >= 60 else f'{longest:.1f} s'}, so no number "
+          f"of cores brings the run below that.", "",
+          "| cores | workflow's order (h) | longest first (h) | random order, mean (worst) (h) "
+          "| lower bound max(total/c, longest) (h) |", "|---|---|---|---|---|"]
 for c in (1, 2, 4, 8, 16, 32, 64, 128):
-    lines.append(f"| {c} | {longest_first(job_s, c) / 3600:.3g} | {max(float(job_s.sum()) / c, longest) / 3600:.3g} |")
+    rand = [list_schedule(t, c) for t in shuffled]
+    lines.append(f"| {c} | {list_schedule(in_workflow_order, c) / 3600:.3g} | {longest_first(job_s, c) / 3600:.3g} "
+                 f"| {np.mean(rand) / 3600:.3g} ({max(rand) / 3600:.3g}) "
+                 f"| {max(float(job_s.sum()) / c, longest) / 3600:.3g} |")
 lines.append("")
 with open(snakemake.output.report, "w") as f:
     f.write("\n".join(lines))
