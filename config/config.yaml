@@ -19,7 +19,7 @@ crush:
   density: 2500.0          # kg/m^3, not given; a ceramic/mineral value. Quasi-static: sigma_p does not depend on it
   loading: spring          # determinate peak (pitfalls §1); the paper's imposed velocity is solver-dependent
   load_step: 2.0e-3        # Delta(F/d)/sigma_c per step: sigma_p converged to <0.5 % at this step (README, tests)
-  tol: 1.0e-7              # Quad norm; <= 0.25 % on sigma_p on the work-precision disks (README); 1e-6 is 7.5 % low at n_v = 200
+  tol: 1.0e-7              # Quad norm; <= 0.25 % on sigma_p on the reduced work-precision set (README); 1e-6 is 7.5 % low at n_v = 200
   max_sweeps: 100000
   accel: nncg              # conjugate-gradient-accelerated NLGS: same tolerance, ~2x fewer sweeps (README, Speed)
   # Right after a step that broke a bond, cap the sweeps per step: the remaining steps only carry
