@@ -124,10 +124,45 @@ def test_crushes_are_prioritised_by_their_estimated_cost(wf):
     assert any(len({n for n, _ in g}) > 1 for g in groups.values())
     for g in groups.values():
         assert [p for _, p in g] == sorted(p for _, p in g)
-    # and the chain's own run started every tessellation before the first crush
-    log = min((wf / ".snakemake" / "log").glob("*.snakemake.log"))
-    started = re.findall(r"^(?:local)?rule (tessellate|crush):", log.read_text(), re.M)
-    assert "crush" in started and "tessellate" not in started[started.index("crush"):]
+    # and the chain's own run honoured them: no tessellation started after a crush, and no crush
+    # started while a crush of higher priority was ready (its disk tessellated) and waiting
+    check_started_by_priority(min((wf / ".snakemake" / "log").glob("*.snakemake.log")).read_text())
+
+
+def scheduling_events(log):
+    """A Snakemake log's job starts ("start", rule, jobid, wildcards, priority) and finishes
+    ("finish", jobid), in the order logged."""
+    events, cur = [], None
+    for line in log.splitlines() + [""]:
+        if cur is not None and not line.startswith(" "):
+            events.append(("start", cur["rule"], cur.get("jobid"), cur.get("wildcards", ""), float(cur.get("priority", 0))))
+            cur = None
+        if m := re.match(r"(?:local)?rule (\w+):$", line):
+            cur = {"rule": m.group(1)}
+        elif cur is not None and (m := re.match(r"\s+(jobid|wildcards|priority): (.*)$", line)):
+            cur[m.group(1)] = m.group(2)
+        elif m := re.match(r"Finished jobid: (\d+) ", line):
+            events.append(("finish", m.group(1)))
+    return events
+
+
+def check_started_by_priority(log):
+    events = scheduling_events(log)
+    crushes = {e[3]: e[4] for e in events if e[:2] == ("start", "crush")}
+    tess_of_job = {e[2]: e[3] for e in events if e[:2] == ("start", "tessellate")}
+    assert crushes and tess_of_job
+    done, started = set(), set()
+    for e in events:
+        if e[0] == "finish" and e[1] in tess_of_job:
+            done.add(tess_of_job[e[1]])
+        elif e[:2] == ("start", "tessellate"):
+            assert not started, f"tessellation {e[3]} started after a crush"
+        elif e[:2] == ("start", "crush"):
+            ready = {w: p for w, p in crushes.items()
+                     if w not in started and w != e[3] and w.split(",")[0] in done}
+            assert not ready or e[4] >= max(ready.values()), (e[3], e[4], max(ready.items(), key=lambda x: x[1]))
+            started.add(e[3])
+    assert started == set(crushes)
 
 
 def test_second_run_does_nothing(wf):
