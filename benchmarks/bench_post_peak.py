@@ -14,7 +14,16 @@ and total NLGS sweeps of each setting as ratios to the uncapped one (same run,
 same machine; the sweep count is deterministic, the wall time is not).
 
     python benchmarks/bench_post_peak.py [--nv 50 100] [--lam 0 0.8] [--mu 0 0.3 1]
-        [--seeds 1 2] [--settings below_peak:0 break:0.02] [--sweeps 2000] [--csv FILE]
+        [--seeds 1 2 | --pairs SEED:MU ...] [--settings below_peak:0 break:0.02] [--sweeps 2000]
+        [--config config/config.yaml] [--csv FILE]
+
+With ``--config`` the crushes use that workflow config's ``crush:`` settings (tolerance, sweep
+cap, max_stress_ratio, ...) and its disk (d, pole, boundary_sides), so a workflow run is
+reproduced bit for bit, and the config's own post-peak cap is the capped setting. E.g. the
+session-10 check of six Fig 6 disks of the paper config (README, Speed):
+
+    python benchmarks/bench_post_peak.py --config config/config.yaml --nv 500 --lam 0.8 \
+        --pairs 101:0.7 101:0.8 102:0.8 104:0.8 105:0.5 107:0.9
 """
 
 from __future__ import annotations
@@ -32,6 +41,9 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from bcm.brazilian import CrushParams, InputError, crush  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_crush import production_settings  # noqa: E402
+
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -39,14 +51,43 @@ def main(argv=None):
     ap.add_argument("--lam", type=float, nargs="+", default=[0.0, 0.8])
     ap.add_argument("--mu", type=float, nargs="+", default=[0.0, 0.3, 1.0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--settings", nargs="+", default=["below_peak:0", "break:0.02"],
+    ap.add_argument("--pairs", nargs="+", metavar="SEED:MU",
+                    help="crush these (seed, mu_s) pairs instead of every --seeds x --mu")
+    ap.add_argument("--config", help="a workflow config: its crush settings and disk, its post-peak cap")
+    ap.add_argument("--settings", nargs="+", default=None,
                     help="capped runs as START:DROP (post_peak_start, post_peak_drop)")
-    ap.add_argument("--sweeps", type=int, default=2000, help="post_peak_sweeps of the capped runs")
-    ap.add_argument("--max-stress-ratio", type=float, default=15.0)
+    ap.add_argument("--sweeps", type=int, default=None,
+                    help="post_peak_sweeps of the capped runs (default 2000, or the config's)")
+    ap.add_argument("--max-stress-ratio", type=float, default=None, help="default 15, or the config's")
     ap.add_argument("--csv", help="write the per-disk table here")
     args = ap.parse_args(argv)
+    base, disk = dict(max_stress_ratio=15.0), dict(d=0.01)
+    settings, sweeps = ["below_peak:0", "break:0.02"], 2000
+    if args.config:
+        import yaml
+
+        with open(args.config) as fh:
+            config = yaml.safe_load(fh)
+        base = production_settings(config)
+        disk = dict(d=config["d"], pole=config["pole"], boundary_sides=config.get("boundary_sides"))
+        settings = [f"{base.get('post_peak_start', 'break')}:{base.get('post_peak_drop', 0.02)}"]
+        sweeps = base.get("post_peak_sweeps") or sweeps
+    settings = args.settings or settings
+    args.sweeps = args.sweeps if args.sweeps is not None else sweeps
+    if args.max_stress_ratio is not None:
+        base["max_stress_ratio"] = args.max_stress_ratio
+    if args.pairs:
+        pairs = []
+        for spec in args.pairs:
+            seed, _, mu = spec.partition(":")
+            try:
+                pairs.append((int(seed), float(mu)))
+            except ValueError:
+                ap.error(f"--pairs {spec!r}: expected SEED:MU, e.g. 101:0.7")
+    else:
+        pairs = [(seed, mu) for mu in args.mu for seed in args.seeds]
     capped = []
-    for spec in args.settings:
+    for spec in settings:
         start, _, drop = spec.partition(":")
         try:
             kw = dict(post_peak_sweeps=args.sweeps, post_peak_drop=float(drop), post_peak_start=start)
@@ -57,12 +98,12 @@ def main(argv=None):
     # load the compiled kernels once, so the first timed crush does not pay for it
     crush(generate(0.01, n_v=10, lam=0.8, seed=1), CrushParams(max_steps=5))
     rows = []
-    for nv, lam, mu, seed in itertools.product(args.nv, args.lam, args.mu, args.seeds):
-        tess = generate(0.01, n_v=nv, lam=lam, seed=seed)
+    for nv, lam, (seed, mu) in itertools.product(args.nv, args.lam, pairs):
+        tess = generate(n_v=nv, lam=lam, seed=seed, **disk)
         ref = None
         for label, kw in [("uncapped", dict(post_peak_sweeps=None))] + capped:
             t = time.perf_counter()
-            res = crush(tess, CrushParams(mu_s=mu, max_stress_ratio=args.max_stress_ratio, **kw))
+            res = crush(tess, CrushParams(**{**base, "mu_s": mu, **kw}))
             wall = time.perf_counter() - t
             s = res.summary
             sp = s["sigma_p_over_sigma_c"]

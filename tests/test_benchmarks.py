@@ -80,3 +80,32 @@ def test_bad_arguments_fail_early_naming_the_flag(capsys):
         with pytest.raises(SystemExit) as err:
             bench_crush.main(argv)
         assert err.value.code == 2 and flag in capsys.readouterr().err
+
+
+def test_post_peak_bench_with_a_config_reproduces_the_workflows_crush(paper, tmp_path, capsys):
+    # --config: the config's crush settings and disk, so its uncapped and capped rows are the
+    # crushes the workflow would run (bit for bit), and its own post-peak cap is the capped setting.
+    # A config far from the CrushParams defaults (loose tolerance, coarse step, another cap), so
+    # a bench that ignored it would give other numbers.
+    import bench_post_peak
+
+    from bcm.brazilian import CrushParams, crush
+    from bcm.tessellation import generate
+
+    cfg = {**paper, "crush": {**paper["crush"], "tol": 1e-5, "load_step": 0.01, "post_peak_sweeps": 50}}
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "pp.csv"
+    bench_post_peak.main(["--config", str(tmp_path / "c.yaml"), "--nv", "30", "--lam", "0.8",
+                          "--pairs", "1:0.3", "--csv", str(out)])
+    rows = pd.read_csv(out).set_index("setting")
+    assert list(rows.index) == ["uncapped", "break:0.02"]
+    tess = generate(cfg["d"], n_v=30, lam=0.8, seed=1, pole=cfg["pole"], boundary_sides=cfg["boundary_sides"])
+    for setting, cap in (("uncapped", None), ("break:0.02", 50)):
+        kw = {**bench_crush.production_settings(cfg), "mu_s": 0.3, "post_peak_sweeps": cap}
+        s = crush(tess, CrushParams(**kw)).summary
+        assert (s["sigma_p_over_sigma_c"], s["total_sweeps"]) == tuple(rows.loc[setting, ["sigma_p_over_sigma_c", "total_sweeps"]])
+    default = crush(tess, CrushParams(mu_s=0.3, post_peak_sweeps=None)).summary
+    assert default["total_sweeps"] != rows.loc["uncapped", "total_sweeps"]
+    with pytest.raises(SystemExit) as err:
+        bench_post_peak.main(["--pairs", "101-0.7"])
+    assert err.value.code == 2 and "--pairs" in capsys.readouterr().err
