@@ -73,7 +73,7 @@ def main(argv=None):
         settings = [f"{base.get('post_peak_start', 'break')}:{base.get('post_peak_drop', 0.02)}"]
         sweeps = base.get("post_peak_sweeps") or sweeps
     settings = args.settings or settings
-    args.sweeps = args.sweeps if args.sweeps is not None else sweeps
+    sweeps = args.sweeps if args.sweeps is not None else sweeps
     if args.max_stress_ratio is not None:
         base["max_stress_ratio"] = args.max_stress_ratio
     if args.pairs:
@@ -90,7 +90,7 @@ def main(argv=None):
     for spec in settings:
         start, _, drop = spec.partition(":")
         try:
-            kw = dict(post_peak_sweeps=args.sweeps, post_peak_drop=float(drop), post_peak_start=start)
+            kw = dict(post_peak_sweeps=sweeps, post_peak_drop=float(drop), post_peak_start=start)
             CrushParams(**kw).validate()
         except (ValueError, InputError) as exc:
             ap.error(f"--settings {spec!r}: expected START:DROP with START below_peak|break, DROP in [0, 0.5] ({exc})")

@@ -91,13 +91,7 @@ def test_chain_writes_every_figure_and_table(wf):
 
 def job_priorities(out):
     """(rule, wildcards text, priority) of every job in a dry run's output."""
-    jobs = []
-    for block in re.split(r"^(?:local)?rule ", out, flags=re.M)[1:]:
-        rule = block.split(":", 1)[0]
-        wc = re.search(r"^\s+wildcards: (.*)$", block, re.M)
-        pr = re.search(r"^\s+priority: ([\d.e+-]+)$", block, re.M)
-        jobs.append((rule, wc.group(1) if wc else "", float(pr.group(1)) if pr else 0.0))
-    return jobs
+    return [(e[1], e[3], e[4]) for e in scheduling_events(out) if e[0] == "start"]
 
 
 def test_crushes_are_prioritised_by_their_estimated_cost(wf):
