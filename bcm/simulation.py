@@ -185,7 +185,6 @@ class Simulation:
         self.coh = np.zeros(cap)
         self.mu = np.zeros(cap)
         self.order = np.arange(cap, dtype=np.int64)
-        self.seq = np.arange(cap, dtype=np.int64)  # the sweep order of the packed element arrays
 
     def _components(self):
         """Connected components of the polygons under intact bonds."""
@@ -279,13 +278,13 @@ class Simulation:
         unpacked element data no longer fit in cache (README, Speed)."""
         s = self.s
         args = (s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax, 1 if s.accel == "nncg" else 0)
-        if s.order == "sorted":  # already sequential
-            return nlgs(ne, self.order, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu,
+        if s.order == "sorted":  # already sequential: sweep in storage order
+            return nlgs(ne, None, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu,
                         self.r, vel, self.inv_m, *args)
         o = self.order[:ne]
         r = self.r[o]
         sweeps, Q, err, conv, bad = nlgs(
-            ne, self.seq[:ne], self.ea[o], self.eb[o], self.npts[o], self.J[o], self.W[o], self.Wi[o], self.gv[o],
+            ne, None, self.ea[o], self.eb[o], self.npts[o], self.J[o], self.W[o], self.Wi[o], self.gv[o],
             self.coh[o], self.mu[o], r, vel, self.inv_m, *args,
         )
         self.r[o] = r

@@ -206,20 +206,37 @@ def apply_impulse(J, e, a, b, dr0, dr1, dr2, vel, inv_m):
 
 
 @njit(cache=True)
-def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, measure, hint):
+def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, relax, measure, hint):
     """One NLGS sweep in place; returns (Σ (W_ii Δr_i)², Σ (W_ii r_i)²), or (0, 0)
     without ``measure`` (the sweeps between convergence checks skip the sums).
+
+    ``order``: the elements' sweep order, or None to sweep them in storage order.
+    ``bod`` (nb, 8): per body, its velocity (vx, vy, ω) in columns 0-2 and the
+    diagonal of its (effective) inverse mass in columns 3-5, so that one update
+    reads and writes each of its two bodies in one cache line; each body's
+    velocity is loaded once and reused for the impulse's velocity change.
     ``hint`` (ne,): per two-point side, the case of its last enumerated local
     solve (-1: none yet), tried first by ``local_side`` and updated here."""
     dv2 = 0.0
     wr2 = 0.0
     for oi in range(ne):
-        e = order[oi]
+        # order None (the packed arrays, swept in storage order) is a separate compiled
+        # specialisation: without the indirect index the sweep is ~1.14x faster per update
+        if order is None:
+            e = oi
+        else:
+            e = order[oi]
         a = ea[e]
         b = eb[e]
+        vax = bod[a, 0]
+        vay = bod[a, 1]
+        vaw = bod[a, 2]
+        vbw = bod[b, 2]
+        dx = bod[b, 0] - vax
+        dy = bod[b, 1] - vay
         if npts[e] == 1:
-            un = _rel_vel(J, e, 0, vel, a, b)
-            ut = _rel_vel(J, e, 2, vel, a, b)
+            un = J[e, 0, 0] * dx + J[e, 0, 1] * dy + J[e, 0, 3] * vbw - J[e, 0, 2] * vaw
+            ut = J[e, 2, 0] * dx + J[e, 2, 1] * dy + J[e, 2, 3] * vbw - J[e, 2, 2] * vaw
             r0 = r[e, 0]
             r2 = r[e, 2]
             qn = un - W[e, 0, 0] * r0 - W[e, 0, 2] * r2 + gv[e, 0]
@@ -230,10 +247,10 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax,
                 lim = mu[e] * (n0 + coh[e])
                 n2 = min(max(r2 + relax * (n2 - r2), -lim), lim)
             d0 = n0 - r0
+            d1 = 0.0
             d2 = n2 - r2
             r[e, 0] = n0
             r[e, 2] = n2
-            apply_impulse(J, e, a, b, d0, 0.0, d2, vel, inv_m)
             if measure:
                 dv2 += (W[e, 0, 0] * d0) ** 2 + (W[e, 2, 2] * d2) ** 2
                 wr2 += (W[e, 0, 0] * n0) ** 2 + (W[e, 2, 2] * n2) ** 2
@@ -242,9 +259,9 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax,
             r1 = r[e, 1]
             r2 = r[e, 2]
             c = coh[e]
-            u0 = _rel_vel(J, e, 0, vel, a, b) + gv[e, 0]
-            u1 = _rel_vel(J, e, 1, vel, a, b) + gv[e, 1]
-            u2 = _rel_vel(J, e, 2, vel, a, b)
+            u0 = J[e, 0, 0] * dx + J[e, 0, 1] * dy + J[e, 0, 3] * vbw - J[e, 0, 2] * vaw + gv[e, 0]
+            u1 = J[e, 1, 0] * dx + J[e, 1, 1] * dy + J[e, 1, 3] * vbw - J[e, 1, 2] * vaw + gv[e, 1]
+            u2 = J[e, 2, 0] * dx + J[e, 2, 1] * dy + J[e, 2, 3] * vbw - J[e, 2, 2] * vaw
             # fast path: the side stays closed and sticking, r = r - W⁻¹ ũ
             # (W itself is only read when the side changes state)
             ok = False
@@ -277,13 +294,23 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax,
             r[e, 0] = n0
             r[e, 1] = n1
             r[e, 2] = n2
-            apply_impulse(J, e, a, b, d0, d1, d2, vel, inv_m)
             if measure:
                 g0 = Wi[e, 7]
                 g1 = Wi[e, 8]
                 g2 = Wi[e, 9]
                 dv2 += (g0 * d0) ** 2 + (g1 * d1) ** 2 + (g2 * d2) ** 2
                 wr2 += (g0 * n0) ** 2 + (g1 * n1) ** 2 + (g2 * n2) ** 2
+        # the impulse increment's velocity change (apply_impulse, on the loaded velocities)
+        fx = J[e, 0, 0] * d0 + J[e, 1, 0] * d1 + J[e, 2, 0] * d2
+        fy = J[e, 0, 1] * d0 + J[e, 1, 1] * d1 + J[e, 2, 1] * d2
+        ma = J[e, 0, 2] * d0 + J[e, 1, 2] * d1 + J[e, 2, 2] * d2
+        mb = J[e, 0, 3] * d0 + J[e, 1, 3] * d1 + J[e, 2, 3] * d2
+        bod[a, 0] = vax - bod[a, 3] * fx
+        bod[a, 1] = vay - bod[a, 4] * fy
+        bod[a, 2] = vaw - bod[a, 5] * ma
+        bod[b, 0] += bod[b, 3] * fx
+        bod[b, 1] += bod[b, 4] * fy
+        bod[b, 2] = vbw + bod[b, 5] * mb
     return dv2, wr2
 
 
@@ -315,6 +342,23 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     Returns (sweeps, Q, error_estimate, converged, bad_element) where
     bad_element >= 0 names the first element whose impulse became non-finite.
     """
+    # the sweeps work on one (nb, 8) array of velocity and inverse mass per body (see _sweep)
+    nb = vel.shape[0]
+    bod = np.zeros((nb, 8))
+    for b in range(nb):
+        for d in range(3):
+            bod[b, d] = vel[b, d]
+            bod[b, 3 + d] = inv_m[b, d]
+    out = _nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, tol, max_sweeps, check_every, bound, vscale, relax, accel)
+    for b in range(nb):
+        for d in range(3):
+            vel[b, d] = bod[b, d]
+    return out
+
+
+@njit(cache=True)
+def _nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, tol, max_sweeps, check_every, bound, vscale, relax, accel):
+    """The sweeps of :func:`nlgs`, on the packed body array ``bod``."""
     # Q of the last 2m sweeps (m = check_every): the rate is estimated from
     # the envelopes (maxima) of the two halves, robust to non-monotone sweeps.
     m2 = 2 * check_every
@@ -326,7 +370,7 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
         nrows += 1 + npts[e]
     floor2 = vscale * vscale * nrows
     na = ne if accel else 0
-    nba = vel.shape[0] if accel else 0
+    nba = bod.shape[0] if accel else 0
     r_before = np.empty((na, 3))
     p = np.zeros((na, 3))
     vel_before = np.empty((nba, 3))
@@ -340,8 +384,8 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
         extrap = accel and sweep % NNCG_PERIOD == 0
         if extrap:
             r_before[:ne] = r[:ne]
-            vel_before[:] = vel
-        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, check or bound or extrap, hint)
+            vel_before[:] = bod[:, :3]
+        dv2, wr2 = _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, relax, check or bound or extrap, hint)
         if check or bound:
             if not np.isfinite(dv2):
                 for e in range(ne):
@@ -371,7 +415,7 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
                 if err <= tol:
                     return sweep, Q, err, True, -1
         if extrap:
-            g2_prev = _nncg_step(ne, nba, r, r_before, p, vel, vel_before, vp, dv2, g2_prev)
+            g2_prev = _nncg_step(ne, nba, r, r_before, p, bod, vel_before, vp, dv2, g2_prev)
     return max_sweeps, Q, err, False, -1
 
 

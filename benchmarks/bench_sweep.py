@@ -35,9 +35,10 @@ def loaded_sim(nv, seed=1, steps=150):
     return sim
 
 
-def time_sweeps(sim, order, sweeps, repeats=5, packed=False):
+def time_sweeps(sim, order, sweeps, repeats=15, packed=False):
     """Best wall time of ``sweeps`` plain NLGS sweeps (the kernel; NNCG adds an O(elements)
-    extrapolation every second sweep) from the simulation's state.
+    extrapolation every second sweep) from the simulation's state, over ``repeats`` runs
+    (the minimum is robust to a busy machine).
 
     ``packed``: the element arrays gathered into ``order`` first and swept sequentially,
     as :meth:`bcm.simulation.Simulation.step` does (the gather is not timed: it runs once
@@ -49,7 +50,7 @@ def time_sweeps(sim, order, sweeps, repeats=5, packed=False):
         o = order[:ne]
         arrays = [np.ascontiguousarray(a[:ne][o]) for a in arrays]
         r_start = np.ascontiguousarray(sim.r[:ne][o])
-        order = np.arange(ne, dtype=np.int64)
+        order = None  # storage order, as Simulation._solve sweeps the packed arrays
     else:
         r_start = sim.r
     best = np.inf
@@ -72,7 +73,7 @@ def kernel_ns(nv, sweeps):
     npoints = int(sim.npts[:ne].sum())
     inter = np.empty(ne, dtype=np.int64)
     ncol = interleaved_order(ne, sim.ea, sim.eb, sim.nb, inter)
-    sorted_ = np.arange(ne, dtype=np.int64)
+    sorted_ = None  # storage order (the order "sorted" of the solver settings)
     time_sweeps(sim, inter, 10, 1)  # compile
     t_p = time_sweeps(sim, inter, sweeps, packed=True)
     t_i = time_sweeps(sim, inter, sweeps)
@@ -91,7 +92,7 @@ def main():
     ap.add_argument("--sweeps", type=int, default=2000)
     args = ap.parse_args()
     k = kernel_ns(args.nv, args.sweeps)
-    print(f"n_v = {args.nv}: {k['elements']} contact elements ({k['points']} contact points, {k['colours']} colours), {args.sweeps} sweeps, best of 5")
+    print(f"n_v = {args.nv}: {k['elements']} contact elements ({k['points']} contact points, {k['colours']} colours), {args.sweeps} sweeps, best of 15")
     print(f"  interleaved, packed (production): {k['ns_element']:6.1f} ns per element update, {k['ns_point']:6.1f} ns per contact point")
     print(f"  interleaved, unpacked           : {k['ns_element_unpacked']:6.1f} ns per element update, {k['ns_point_unpacked']:6.1f} ns per contact point")
     print(f"  body-sorted order               : {k['ns_element_sorted']:6.1f} ns per element update, {k['ns_point_sorted']:6.1f} ns per contact point")
