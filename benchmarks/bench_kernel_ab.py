@@ -31,29 +31,39 @@ from bcm.solver import nlgs as nlgs_tree  # noqa: E402
 
 def solver_at(rev):
     """``bcm/solver.py`` at git revision ``rev``, imported as a module of its own."""
-    src = subprocess.run(["git", "-C", ROOT, "show", f"{rev}:bcm/solver.py"], capture_output=True, text=True)
+    sha = subprocess.run(["git", "-C", ROOT, "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+                         capture_output=True, text=True)
+    if sha.returncode != 0:
+        sys.exit(f"--base: {rev!r} is not a commit of this repository")
+    src = subprocess.run(["git", "-C", ROOT, "show", f"{sha.stdout.strip()}:bcm/solver.py"], capture_output=True, text=True)
     if src.returncode != 0:
         sys.exit(f"--base: git cannot show bcm/solver.py at {rev!r}: {src.stderr.strip()}")
-    path = os.path.join(tempfile.mkdtemp(prefix="bcm_ab_"), "solver_base.py")
-    with open(path, "w") as f:
-        f.write(src.stdout)
+    # one file per revision, so Numba's cache of its kernels is reused from run to run
+    folder = os.path.join(tempfile.gettempdir(), "bcm_kernel_ab")
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, f"solver_{sha.stdout.strip()[:12]}.py")
+    if not os.path.exists(path):
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "w") as f:
+            f.write(src.stdout)
+        os.replace(tmp, path)
     spec = importlib.util.spec_from_file_location("solver_base", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--base", default="HEAD", help="git revision of the kernel to compare against (default HEAD)")
     ap.add_argument("--nv", type=int, default=1000)
     ap.add_argument("--sweeps", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=40)
     ap.add_argument("--accel", action="store_true", help="with the NNCG extrapolation (the default solver)")
-    args = ap.parse_args()
-    for name in ("nv", "sweeps", "repeats"):
-        if getattr(args, name) < 1:
-            sys.exit(f"--{name} must be >= 1, got {getattr(args, name)}")
+    args = ap.parse_args(argv)
+    for name, low in (("nv", 20), ("sweeps", 1), ("repeats", 1)):
+        if getattr(args, name) < low:
+            ap.error(f"--{name} must be >= {low}, got {getattr(args, name)}")
     base = solver_at(args.base)
     sim = loaded_sim(args.nv)
     ne, s = sim.ne, sim.s

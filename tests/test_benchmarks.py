@@ -109,3 +109,28 @@ def test_post_peak_bench_with_a_config_reproduces_the_workflows_crush(paper, tmp
     with pytest.raises(SystemExit) as err:
         bench_post_peak.main(["--pairs", "101-0.7"])
     assert err.value.code == 2 and "--pairs" in capsys.readouterr().err
+
+
+KERNEL_BEFORE_PACKED_BODIES = "c60178e"  # the last commit whose sweep kept vel and inv_m apart
+
+
+def test_kernel_ab_bench_finds_the_packed_body_kernel_bit_identical_to_the_one_it_replaced(capsys):
+    # The kernel of this tree against the kernel before the (nb, 8) body array: the same updates on
+    # the same numbers, so impulses and velocities must agree bit for bit (exit 0 says they do).
+    import subprocess
+
+    import bench_kernel_ab
+
+    known = subprocess.run(["git", "-C", str(REPO), "cat-file", "-e", f"{KERNEL_BEFORE_PACKED_BODIES}^{{commit}}"])
+    if known.returncode != 0:
+        pytest.skip("a clone without that commit (shallow)")
+    assert bench_kernel_ab.main(["--base", KERNEL_BEFORE_PACKED_BODIES, "--nv", "40", "--sweeps", "20", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "bit-identical impulses and velocities after 60 sweeps: True" in out
+    assert "(order an index array)" in out and "this tree (order None)" in out
+    with pytest.raises(SystemExit) as err:
+        bench_kernel_ab.main(["--base", "no-such-revision"])
+    assert "--base" in str(err.value)
+    with pytest.raises(SystemExit) as err:
+        bench_kernel_ab.main(["--nv", "5"])
+    assert err.value.code == 2 and "--nv" in capsys.readouterr().err
