@@ -47,8 +47,10 @@ def solver_at(rev):
         with open(tmp, "w") as f:
             f.write(src.stdout)
         os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location("solver_base", path)
+    name = os.path.splitext(os.path.basename(path))[0]
+    spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod  # Numba's cached kernels find their module by name
     spec.loader.exec_module(mod)
     return mod
 
