@@ -330,8 +330,12 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     ``NNCG_PERIOD``-th sweep, with g_k the change made by that sweep,
     r ← r + β p, p ← g_k + β p, β = |g_k|²/|g_{k-1}|² (W-diagonal weights;
     restart p = g_k when β > 1). The convergence test is
-    made on the plain sweep's change, before any extrapolation, so the
-    returned r is always the projected output of a sweep.
+    made on the plain sweep's change, before any extrapolation, so a
+    converged r is always the projected output of a sweep. At the sweep cap
+    it is not when the cap is a multiple of ``NNCG_PERIOD`` (the config's 1e5
+    and 2,000 are): the last sweep's extrapolation is applied and returned,
+    and can leave rows outside the cone by ~1e-8 of the largest normal impulse
+    (measured on the n_v = 200 disk; an odd cap: 1e-17, round-off).
 
     Each two-point side remembers, over this call's sweeps, which case of the
     exact local solve it was last in, and tries that case first (``local_side``):
