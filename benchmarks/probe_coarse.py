@@ -29,7 +29,6 @@ the hyperstatic solution set would show there; README, Speed, session 5 and 8).
 from __future__ import annotations
 
 import argparse
-import copy
 import os
 import sys
 import time
@@ -39,12 +38,10 @@ import scipy.sparse as sp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from probe_krylov import free_row_velocity, row_system  # noqa: E402
+from probe_krylov import free_row_velocity, loaded_states, row_system  # noqa: E402
 
-from bcm.brazilian import CrushParams, build  # noqa: E402
 from bcm.simulation import apply_all  # noqa: E402
 from bcm.solver import nlgs  # noqa: E402
-from bcm.tessellation import generate  # noqa: E402
 
 MAX_SWEEPS = 400_000
 
@@ -178,16 +175,7 @@ def main(argv=None):
     grids = [int(g) for g in args.grid.split(",")]
     if args.nv < 2 or steps[0] < 1 or min(grids) < 2 or args.every < 2:
         ap.error(f"--nv >= 2, every step >= 1, every --grid >= 2, --every >= 2; got {args.nv}, {steps}, {grids}, {args.every}")
-    tess = generate(0.01, n_v=args.nv, lam=args.lam, seed=1)
-    scene, k = build(tess, CrushParams(mu_s=0.3))
-    sim = scene.compile()
-    done = 0
-    for target in steps:
-        while done < target:
-            info = sim.step()
-            done += 1
-        F = -sim.wall_force(sim.walls[1])[1]
-        probe = copy.deepcopy(sim)
+    for target, info, stress, probe in loaded_states(args.nv, args.lam, steps):
         probe.prepare_step()
         r0 = probe.r[: probe.ne].copy()
         rows, H, W = row_system(probe)
@@ -197,7 +185,7 @@ def main(argv=None):
         pick = lambda r: np.array([r[e, kk] for e, kk in rows])  # noqa: E731
         x0 = pick(r0)
         nat = limit_rows(probe, rows, x0).sum()
-        print(f"step {target + 1} (σ_F/σc = {F / k['d'] / 1e7:.3f}, last step {info.sweeps} sweeps, "
+        print(f"step {target + 1} (σ_F/σc = {stress:.3f}, last step {info.sweeps} sweeps, "
               f"{len(rows)} rows, {nat} at a limit at the warm start):", flush=True)
         t = time.perf_counter()
         r_ref, sw_ref, _, _, conv = solve(probe, r0, args.tol)

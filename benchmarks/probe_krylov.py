@@ -21,6 +21,7 @@ active-set method would have to find; the probe measures the linear part only.
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import sys
 
@@ -46,6 +47,21 @@ def run_nlgs(sim, r0, tol, accel, max_sweeps=2_000_000):
     sweeps = nlgs(ne, sim.order, sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu, r, vel,
                   sim.inv_m, tol, max_sweeps, 10, False, sim.s.vscale, 1.0, accel)[0]
     return r, sweeps
+
+
+def loaded_states(nv, lam, steps, sigma_c=1e7):
+    """Crush an n_v disk (λ, μs = 0.3, seed 1, CrushParams defaults) and yield, at each of the
+    increasing ``steps``, (step, its StepInfo, σ_F/σc, a deep copy of the simulation)."""
+    tess = generate(0.01, n_v=nv, lam=lam, seed=1)
+    scene, k = build(tess, CrushParams(mu_s=0.3, sigma_c=sigma_c))
+    sim = scene.compile()
+    done = 0
+    for target in steps:
+        while done < target:
+            info = sim.step()
+            done += 1
+        F = -sim.wall_force(sim.walls[1])[1]
+        yield target, info, F / k["d"] / sigma_c, copy.deepcopy(sim)
 
 
 def row_system(sim):

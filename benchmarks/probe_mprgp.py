@@ -42,10 +42,8 @@ import scipy.sparse as sp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from probe_krylov import free_row_velocity, row_system, run_nlgs  # noqa: E402
+from probe_krylov import free_row_velocity, loaded_states, row_system, run_nlgs  # noqa: E402
 
-from bcm.brazilian import CrushParams, build  # noqa: E402
-from bcm.tessellation import generate  # noqa: E402
 
 
 def mprgp(Amv, q, x, lo, hi, abar, tol, maxit, wnu, gamma=1.0):
@@ -199,18 +197,9 @@ def main(argv=None):
     steps = sorted(int(s) for s in args.steps.split(","))
     if args.nv < 2 or steps[0] < 1:
         ap.error(f"--nv must be >= 2 and every step >= 1, got {args.nv}, {steps}")
-    tess = generate(0.01, n_v=args.nv, lam=args.lam, seed=1)
-    sc = 1e7
-    scene, k = build(tess, CrushParams(mu_s=0.3))
-    sim = scene.compile()
     # one W product in sweeps: time both on the first probed state
-    done = 0
     mv_cost = None
-    for target in steps:
-        while done < target:
-            info = sim.step()
-            done += 1
-        F = -sim.wall_force(sim.walls[1])[1]
+    for target, info, stress, sim in loaded_states(args.nv, args.lam, steps):
         probe = copy.deepcopy(sim)
         if mv_cost is None:
             probe.prepare_step()
@@ -228,7 +217,7 @@ def main(argv=None):
             print(f"n_v = {args.nv}, λ = {args.lam}: one W product {t_mv * 1e6:.0f} µs, one sweep {t_sw * 1e6:.0f} µs: "
                   f"a product counts {mv_cost:.2f} sweeps")
             probe = copy.deepcopy(sim)
-        print(f"step {target + 1} (σ_F/σc = {F / k['d'] / sc:.3f}, last step {info.sweeps} sweeps, "
+        print(f"step {target + 1} (σ_F/σc = {stress:.3f}, last step {info.sweeps} sweeps, "
               f"broken {int(np.sum(~sim.bond_intact))}):")
         probe_state(probe, mv_cost, (1e-6, 1e-7, 1e-8))
 
