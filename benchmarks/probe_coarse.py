@@ -111,6 +111,23 @@ def project(sim, rows, x):
     return y
 
 
+def galerkin_step(sim, rows, H, W, u_free, P, x):
+    """The coarse correction dx of iterate x: y = -(P_Fᵀ W_FF P_F)⁺ P_Fᵀ ũ_F on the rows F not at
+    a limit (the pseudo-inverse drops eigenvalues below 1e-10 of the largest), zero elsewhere."""
+    free = ~limit_rows(sim, rows, x)
+    Pf = P[free]
+    Pf = Pf[:, np.asarray(abs(Pf).sum(axis=0)).ravel() > 0]
+    u = (u_free + W @ x)[free]
+    B = (H[free].T @ Pf).toarray()  # body-velocity change of each coarse field
+    A = B.T @ (sim.inv_m.reshape(-1)[:, None] * B)
+    lam, V = np.linalg.eigh(A)
+    cut = lam > 1e-10 * lam.max()
+    y = -(V[:, cut] @ ((V[:, cut].T @ (Pf.T @ u)) / lam[cut]))
+    dx = np.zeros(len(rows))
+    dx[free] = Pf @ y
+    return dx
+
+
 def solve(sim, r0, tol, every=0, P=None, rows=None, H=None, W=None, u_free=None):
     """NNCG to ``tol`` from r0; every ``every`` sweeps a restart, and a coarse correction if P."""
     ne = sim.ne
@@ -128,19 +145,7 @@ def solve(sim, r0, tol, every=0, P=None, rows=None, H=None, W=None, u_free=None)
         if P is not None:
             t = time.perf_counter()
             x = np.array([r[e, k] for e, k in rows])
-            free = ~limit_rows(sim, rows, x)
-            Pf = P[free]
-            keep = np.asarray(abs(Pf).sum(axis=0)).ravel() > 0
-            Pf = Pf[:, keep]
-            u = (u_free + W @ x)[free]
-            B = (H[free].T @ Pf).toarray()  # body-velocity change of each coarse field
-            A = B.T @ (sim.inv_m.reshape(-1)[:, None] * B)
-            g = Pf.T @ u
-            lam, V = np.linalg.eigh(A)
-            cut = lam > 1e-10 * lam.max()
-            y = -(V[:, cut] @ ((V[:, cut].T @ g) / lam[cut]))
-            dx = np.zeros(len(rows))
-            dx[free] = Pf @ y
+            dx = galerkin_step(sim, rows, H, W, u_free, P, x)
             # projected step, halved until the dual objective ½xᵀWx + u_freeᵀx decreases
             f0 = 0.5 * x @ (W @ x) + u_free @ x
             al = 1.0

@@ -21,7 +21,7 @@ from scipy.sparse.linalg import splu
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from probe_coarse import limit_rows, project, stress_space  # noqa: E402
+from probe_coarse import galerkin_step, project, stress_space  # noqa: E402
 from probe_krylov import free_row_velocity, row_system  # noqa: E402
 
 from bcm.brazilian import CrushParams, build  # noqa: E402
@@ -80,18 +80,8 @@ def main(argv=None):
     gap = energy(x) - energy(x_end)
     print(f"  after {args.sweeps} NNCG sweeps, distance to NNCG's converged answer: range part %.2e, self-stress part %.2e; "
           f"energy gap {gap:.2e}" % split(x_end - x))
-    free = ~limit_rows(sim, rows, x)
-    u = (u_free + W @ x)[free]
     for G in grids:
-        Pf = stress_space(sim, rows, G)[free]
-        Pf = Pf[:, np.asarray(abs(Pf).sum(axis=0)).ravel() > 0]
-        B = (H[free].T @ Pf).toarray()
-        A = B.T @ (sim.inv_m.reshape(-1)[:, None] * B)
-        lam, V = np.linalg.eigh(A)
-        cut = lam > 1e-10 * lam.max()
-        y = -(V[:, cut] @ ((V[:, cut].T @ (Pf.T @ u)) / lam[cut]))
-        dx = np.zeros(len(rows))
-        dx[free] = Pf @ y
+        dx = galerkin_step(sim, rows, H, W, u_free, stress_space(sim, rows, G), x)
         xn = project(sim, rows, x + dx)
         print(f"  Galerkin step, G = {G}: range part %.2e, self-stress part %.2e; energy gap after it {energy(x + dx) - energy(x_end):.2e}, "
               f"projected {energy(xn) - energy(x_end):.2e} ({int(np.sum(xn != x + dx))} rows clipped)" % split(dx))
