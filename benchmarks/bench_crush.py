@@ -27,6 +27,7 @@ import argparse
 import math
 import os
 import platform
+import signal
 import sys
 import time
 
@@ -126,12 +127,25 @@ def run(nvs, baseline_max_nv, reference_nv, log=print, lams=(0.8,), settings=Non
     cost = {"baseline": 2.5, "reference": 2.0, "default": 1.0}
     order = sorted(range(len(tasks)), key=lambda i: -(tasks[i][0] ** 1.9) * cost[tasks[i][2]] * (3.0 if tasks[i][1] < 0.4 else 1.0))
     rows = [None] * len(tasks)
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-        futures = {ex.submit(one, tasks[i]): i for i in order}
-        for n, fut in enumerate(as_completed(futures), 1):
-            i = futures[fut]
-            rows[i] = fut.result()
-            log(f"[{n}/{len(tasks)}]" + _fmt(rows[i]))
+
+    def stop(signum, frame):
+        # Killed alone (kill PID, a scheduler's cancel), the parent would leave its workers
+        # crushing on for as long as their task lasts: end them too. The outputs are written
+        # atomically after the run, so nothing partial is left.
+        for p in mp.active_children():
+            p.terminate()
+        os._exit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+            futures = {ex.submit(one, tasks[i]): i for i in order}
+            for n, fut in enumerate(as_completed(futures), 1):
+                i = futures[fut]
+                rows[i] = fut.result()
+                log(f"[{n}/{len(tasks)}]" + _fmt(rows[i]))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return pd.DataFrame(rows)
 
 

@@ -134,3 +134,39 @@ def test_kernel_ab_bench_finds_the_packed_body_kernel_bit_identical_to_the_one_i
     with pytest.raises(SystemExit) as err:
         bench_kernel_ab.main(["--nv", "5"])
     assert err.value.code == 2 and "--nv" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads a process's children from /proc (Linux)")
+def test_killing_the_crush_bench_ends_its_worker_processes(tmp_path):
+    # SIGTERM to the parent alone (what `kill PID` or a scheduler's cancel sends) must not leave
+    # the --jobs workers crushing on, orphaned.
+    import os
+    import signal
+    import subprocess
+    import time
+
+    proc = subprocess.Popen([sys.executable, str(REPO / "benchmarks/bench_crush.py"), "--nv", "2000", "4000",
+                             "--jobs", "2", "--md", str(tmp_path / "b.md"), "--csv", str(tmp_path / "b.csv")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children_file = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+
+    def workers():
+        # the spawned pool workers (the resource tracker, also a child, is not one)
+        pids = [int(p) for p in children_file.read_text().split()] if children_file.exists() else []
+        return [p for p in pids if b"--multiprocessing-fork" in Path(f"/proc/{p}/cmdline").read_bytes()]
+
+    deadline = time.time() + 120
+    while len(workers()) < 2 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    pids = workers()
+    assert len(pids) == 2, "the bench did not start its two workers"
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=30) == 128 + signal.SIGTERM
+    deadline = time.time() + 30
+    alive = pids
+    while alive and time.time() < deadline:
+        alive = [p for p in alive if Path(f"/proc/{p}").exists()
+                 and Path(f"/proc/{p}/stat").read_text().split(") ")[1][0] != "Z"]
+        time.sleep(0.2)
+    assert not alive, f"worker processes {alive} outlived the killed bench"
+    assert not (tmp_path / "b.md").exists() and not (tmp_path / "b.csv").exists()
