@@ -136,7 +136,13 @@ def test_kernel_ab_bench_finds_the_packed_body_kernel_bit_identical_to_the_one_i
     assert err.value.code == 2 and "--nv" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads a process's children from /proc (Linux)")
+def _proc_children_listed():
+    import os
+
+    return Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").exists()
+
+
+@pytest.mark.skipif(not _proc_children_listed(), reason="reads a process's children from /proc/PID/task/PID/children (Linux)")
 def test_killing_the_crush_bench_ends_its_worker_processes(tmp_path):
     # SIGTERM to the parent alone (what `kill PID` or a scheduler's cancel sends) must not leave
     # the --jobs workers crushing on, orphaned.
