@@ -23,7 +23,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 sys.path.insert(0, HERE)
-from bench_sweep import loaded_sim  # noqa: E402
+from bench_sweep import loaded_sim, packed_arrays  # noqa: E402
 
 from bcm.solver import interleaved_order  # noqa: E402
 from bcm.solver import nlgs as nlgs_tree  # noqa: E402
@@ -71,9 +71,7 @@ def main(argv=None):
     ne, s = sim.ne, sim.s
     order = np.empty(ne, dtype=np.int64)
     interleaved_order(ne, sim.ea, sim.eb, sim.nb, order)
-    o = order[:ne]
-    arrays = [np.ascontiguousarray(a[:ne][o]) for a in (sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu)]
-    r_start = np.ascontiguousarray(sim.r[:ne][o])
+    arrays, r_start = packed_arrays(sim, order)
     seq = np.arange(ne, dtype=np.int64)
     npoints = int(sim.npts[:ne].sum())
     accel = 1 if args.accel else 0

@@ -35,6 +35,14 @@ def loaded_sim(nv, seed=1, steps=150):
     return sim
 
 
+def packed_arrays(sim, order):
+    """The element arrays nlgs takes (ea, eb, npts, J, W, Wi, gv, coh, mu) and the impulses,
+    gathered into ``order`` as Simulation._solve does (the production layout)."""
+    o = order[: sim.ne]
+    arrays = [np.ascontiguousarray(a[: sim.ne][o]) for a in (sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu)]
+    return arrays, np.ascontiguousarray(sim.r[: sim.ne][o])
+
+
 def time_sweeps(sim, order, sweeps, repeats=15, packed=False):
     """Best wall time of ``sweeps`` plain NLGS sweeps (the kernel; NNCG adds an O(elements)
     extrapolation every second sweep) from the simulation's state, over ``repeats`` runs
@@ -45,13 +53,11 @@ def time_sweeps(sim, order, sweeps, repeats=15, packed=False):
     per step, against hundreds of sweeps)."""
     ne = sim.ne
     s = sim.s
-    arrays = [sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu]
     if packed:
-        o = order[:ne]
-        arrays = [np.ascontiguousarray(a[:ne][o]) for a in arrays]
-        r_start = np.ascontiguousarray(sim.r[:ne][o])
+        arrays, r_start = packed_arrays(sim, order)
         order = None  # storage order, as Simulation._solve sweeps the packed arrays
     else:
+        arrays = [sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu]
         r_start = sim.r
     best = np.inf
     for _ in range(repeats):

@@ -38,7 +38,7 @@ import scipy.sparse as sp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from probe_krylov import free_row_velocity, loaded_states, row_system  # noqa: E402
+from probe_krylov import free_row_velocity, limit_rows, loaded_states, row_system  # noqa: E402
 
 from bcm.simulation import apply_all  # noqa: E402
 from bcm.solver import nlgs  # noqa: E402
@@ -80,20 +80,6 @@ def stress_space(sim, rows, grid):
                     C.append(3 * node + c)
                     V.append(w * phi * val)
     return sp.csr_matrix((V, (I, C)), shape=(len(rows), 3 * grid * grid))
-
-
-def limit_rows(sim, rows, x, eps=1e-9):
-    """Rows at a limit: normals at the tensile limit, tangents on the friction cone."""
-    at = np.zeros(len(rows), dtype=bool)
-    idx = {ek: i for i, ek in enumerate(rows)}
-    for i, (e, k) in enumerate(rows):
-        c = sim.coh[e]
-        if k < 2:
-            at[i] = x[i] + c <= eps * (abs(x[i]) + c + 1e-300)
-        else:
-            nn = x[idx[(e, 0)]] + (x[idx[(e, 1)]] if sim.npts[e] == 2 else 0.0) + sim.npts[e] * c
-            at[i] = abs(x[i]) >= sim.mu[e] * nn * (1 - eps)
-    return at
 
 
 def project(sim, rows, x):

@@ -79,6 +79,20 @@ def row_system(sim):
     return rows, H, W
 
 
+def limit_rows(sim, rows, x, eps=1e-9):
+    """Rows at a limit: normals at the tensile limit, tangents on the friction cone."""
+    at = np.zeros(len(rows), dtype=bool)
+    idx = {ek: i for i, ek in enumerate(rows)}
+    for i, (e, k) in enumerate(rows):
+        c = sim.coh[e]
+        if k < 2:
+            at[i] = x[i] + c <= eps * (abs(x[i]) + c + 1e-300)
+        else:
+            nn = x[idx[(e, 0)]] + (x[idx[(e, 1)]] if sim.npts[e] == 2 else 0.0) + sim.npts[e] * c
+            at[i] = abs(x[i]) >= sim.mu[e] * nn * (1 - eps)
+    return at
+
+
 def free_row_velocity(sim, rows, H):
     """Relative velocity of each row at zero impulse (m/s): H v_free, plus the gap term of the normal rows."""
     gv = np.array([sim.gv[e, k] if k < 2 else 0.0 for e, k in rows])
@@ -107,14 +121,7 @@ def main(argv=None):
 
     r_ref, sw_ref = run_nlgs(sim, r0, 1e-11, 1)
     x_ref = pick(r_ref)
-    fixed = np.zeros(len(rows), dtype=bool)
-    for i, (e, k) in enumerate(rows):
-        c = sim.coh[e]
-        if k < 2:
-            fixed[i] = r_ref[e, k] + c <= 1e-9 * (abs(r_ref[e, k]) + c + 1e-300)
-        else:
-            nn = r_ref[e, 0] + (r_ref[e, 1] if sim.npts[e] == 2 else 0.0) + sim.npts[e] * c
-            fixed[i] = abs(r_ref[e, 2]) >= sim.mu[e] * nn * (1 - 1e-9)
+    fixed = limit_rows(sim, rows, x_ref)
     free = ~fixed
     f_ref = x_ref[top_rows].sum()
     print(f"n_v = {args.nv}, step {args.steps + 1}: {sim.ne} elements, {len(rows)} unknowns, {fixed.sum()} at a limit; "
