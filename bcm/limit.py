@@ -4,7 +4,9 @@ Any quasi-static contact-dynamics state is statically admissible: every cell
 is in equilibrium and every interface force satisfies its yield conditions.
 So the platen force of a converged CD crush can never exceed the largest
 force among *all* statically admissible states — the limit load of this
-linear program (Livesley's formulation), solved with HiGHS:
+linear program (Livesley's formulation), solved with HiGHS (interior point
+with crossover by default: on the n_v = 1000 disks it is ~8x faster than the
+dual simplex, 4.4 s against 36 s, and reaches the same optimum):
 
 maximise F subject to
 * equilibrium of each cell (Σ f_x = Σ f_y = 0, Σ moments about the centroid = 0);
@@ -56,13 +58,22 @@ def platen_points(tess, tol_rel: float = 1e-9):
     return out
 
 
-def limit_load(tess, sigma_c: float, mu_s: float, platen_friction: float, intact=None) -> LimitResult:
+LP_METHODS = ("highs-ipm", "highs-ds", "highs")
+
+
+def limit_load(tess, sigma_c: float, mu_s: float, platen_friction: float, intact=None,
+               method: str = "highs-ipm") -> LimitResult:
     """Limit platen force of ``tess``.
+
+    ``method``: the HiGHS algorithm (one of ``LP_METHODS``; ``"highs-ds"`` is the
+    dual simplex, ``"highs"`` lets HiGHS choose; on these disks it takes as long as the dual simplex).
 
     ``intact`` (bool per side, default all True): a side whose bond is broken
     stays in the LP as what it is in the engine — a cohesionless unilateral
     Coulomb interface (f_c = 0, friction μs) — not removed.
     """
+    if method not in LP_METHODS:
+        raise ValueError(f"method: {method!r} is not one of {', '.join(LP_METHODS)}")
     sides = tess.sides
     nb = len(sides.cell_i)
     bonded = np.ones(nb, dtype=bool) if intact is None else np.asarray(intact, dtype=bool)
@@ -141,7 +152,7 @@ def limit_load(tess, sigma_c: float, mu_s: float, platen_friction: float, intact
     A_ub = coo_matrix((a_ub_vals, (a_ub_rows, a_ub_cols)), shape=(nineq, nvar)).tocsr()
     cost = np.zeros(nvar)
     cost[fvar] = -1.0
-    res = linprog(cost, A_ub=A_ub, b_ub=np.asarray(b_ub), A_eq=A_eq, b_eq=np.zeros(neq), bounds=list(zip(lb, ub)), method="highs")
+    res = linprog(cost, A_ub=A_ub, b_ub=np.asarray(b_ub), A_eq=A_eq, b_eq=np.zeros(neq), bounds=list(zip(lb, ub)), method=method)
     status = {0: "bounded", 2: "infeasible", 3: "unbounded"}.get(res.status, "error")
     force = float(res.x[fvar]) if res.status == 0 else float("nan")
     return LimitResult(status, force, force / d, force / d / sigma_c, nvar, neq + nineq, str(res.message))

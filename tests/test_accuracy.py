@@ -103,6 +103,27 @@ def test_limit_load_unbounded_at_mu1():
     assert limit_load(make_disk(dict(n_v=20, lam=0.8, seed=1)), SC, 1.0, 0.3).status == "unbounded"
 
 
+@pytest.mark.parametrize("mu", [0.0, 0.3, 1.0])
+def test_limit_load_interior_point_matches_dual_simplex(mu):
+    """The default LP method (interior point + crossover) reaches the dual simplex's optimum and status; repeatable bit for bit."""
+    for seed in (1, 2):
+        tess = make_disk(dict(n_v=60, lam=0.8, seed=seed))
+        ipm = limit_load(tess, SC, mu, 0.3)
+        ds = limit_load(tess, SC, mu, 0.3, method="highs-ds")
+        assert ipm.status == ds.status, (seed, ipm.message, ds.message)
+        if mu == 1.0:
+            assert ipm.status == "unbounded"
+        else:
+            assert ipm.status == "bounded"
+            assert ipm.sigma_over_sigma_c == pytest.approx(ds.sigma_over_sigma_c, rel=1e-9, abs=0.0)
+            assert limit_load(tess, SC, mu, 0.3).force == ipm.force
+
+
+def test_limit_load_rejects_unknown_method():
+    with pytest.raises(ValueError, match="method: 'simplex' is not one of highs-ipm, highs-ds, highs"):
+        limit_load(make_disk(dict(n_v=20, lam=0.8, seed=1)), SC, 0.3, 0.3, method="simplex")
+
+
 def test_peak_converges_under_refinement():
     """Finest two settings differ by < 0.2 %; the defaults carry < 1 % (the error the README states)."""
     tess = make_disk(dict(n_v=30, lam=0.8, seed=2))
