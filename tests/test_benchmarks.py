@@ -176,3 +176,17 @@ def test_killing_the_crush_bench_ends_its_worker_processes(tmp_path):
         time.sleep(0.2)
     assert not alive, f"worker processes {alive} outlived the killed bench"
     assert not (tmp_path / "b.md").exists() and not (tmp_path / "b.csv").exists()
+
+
+def test_limit_bench_finds_both_lp_methods_agree_and_rejects_bad_flags(capsys):
+    import bench_limit
+
+    assert bench_limit.main(["--nv", "40", "--mu", "0", "1"]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("| 40 |")]
+    assert len(rows) == 2 and "| bounded |" in rows[0] and "| unbounded |" in rows[1], out
+    assert "agree on every disk" in out
+    for argv, flag in ((["--nv", "5"], "--nv"), (["--mu", "-1"], "--mu"), (["--lam", "2"], "--lam")):
+        with pytest.raises(SystemExit):
+            bench_limit.main(argv)
+        assert flag in capsys.readouterr().err
