@@ -5,8 +5,9 @@ is in equilibrium and every interface force satisfies its yield conditions.
 So the platen force of a converged CD crush can never exceed the largest
 force among *all* statically admissible states — the limit load of this
 linear program (Livesley's formulation), solved with HiGHS (interior point
-with crossover by default: on the n_v = 1000 disks it is ~8x faster than the
-dual simplex, 4.4 s against 36 s, and reaches the same optimum):
+with crossover by default: on a bounded n_v = 1000 disk it is ~8-10x faster
+than the dual simplex, ~4 s against ~36 s, and reaches the same optimum; an
+unbounded LP takes as long either way):
 
 maximise F subject to
 * equilibrium of each cell (Σ f_x = Σ f_y = 0, Σ moments about the centroid = 0);
