@@ -27,6 +27,18 @@ Loading (``loading``):
   solver's finite iterations produce, so σp depends on tolerance, sweep cap
   and step (see the accuracy report); kept for comparison.
 
+Failure. The paper's σp is "the stress peak" at which "the stress ... falls off
+abruptly when fracture is triggered". Here the disk has *fractured* at the first
+step that ends with its bond graph split into two fragments of at least
+``fracture_fraction`` (default 0.1) of the cells each; σp is the largest σ_F up
+to and including that step (the bonds that split it broke at its end, so its
+force was carried intact). Detached rim cells and small chips are not a
+fracture. The load the fragments carry afterwards is reported apart
+(``sigma_after_fracture_max_over_sigma_c``); a run stops once σ_F falls below
+``stop_fraction`` · σp after a split, or once the fractured disk's jammed
+fragments carry σp again (``rubble_carried_peak``). A run that never fractures
+reports the largest σ_F it reached, with its status (``no_failure`` etc.).
+
 Strain ε = N δy / d with δy the driver's (or platen's) displacement per step.
 Stresses (compression positive, Pa), all recorded every step:
 
@@ -52,7 +64,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
-from .scenes import Control, InputError, Material, Scene, SolverSettings, Wall, _finite_number, _require
+from .scenes import BOND_LAWS, Control, InputError, Material, Scene, SolverSettings, Wall, _finite_number, _require
 from .simulation import Simulation
 
 
@@ -62,6 +74,7 @@ class CrushParams:
 
     sigma_c: float = 1e7  # Pa, tensile strength of a side
     mu_s: float = 0.3  # friction of bonded and broken sides
+    bond_law: str = "side-plastic"  # "side-plastic" | "side-brittle" | "point" (bcm.simulation)
     platen_friction: float = 0.3  # platen–cell friction (not given by the paper)
     density: float = 2500.0  # kg/m³ of the cells
     loading: str = "spring"  # "spring" | "velocity"
@@ -84,6 +97,9 @@ class CrushParams:
     strict: bool = False
     alert_factor: float = 0.05  # alert distance / d0
     stop_fraction: float = 0.5  # stop once σ_F < stop_fraction · peak and the bond graph split
+    # The disk has fractured when its bond graph holds two fragments of at least this fraction of
+    # the cells each; σp is the largest σ_F up to that step (module docstring, "Failure").
+    fracture_fraction: float = 0.1
     # Past the peak: right after a step that broke a bond, or once a bond has broken
     # and σ_F is post_peak_drop below the running peak, cap NLGS at post_peak_sweeps
     # per step (None: never). The capped steps only carry the run to the failure
@@ -107,6 +123,8 @@ class CrushParams:
         _finite_number("sigma_c", self.sigma_c, lo=0.0, lo_open=True)
         _finite_number("mu_s", self.mu_s, lo=0.0)
         _finite_number("platen_friction", self.platen_friction, lo=0.0)
+        _require(self.bond_law in BOND_LAWS,
+                 f"bond_law must be one of {', '.join(repr(x) for x in BOND_LAWS)}, got {self.bond_law!r}")
         _finite_number("density", self.density, lo=0.0, lo_open=True)
         _require(self.loading in ("spring", "velocity"), f"loading must be 'spring' or 'velocity', got {self.loading!r}")
         _finite_number("load_step", self.load_step, lo=0.0, hi=0.5, lo_open=True)
@@ -120,6 +138,7 @@ class CrushParams:
         _finite_number("break_velocity_factor", self.break_velocity_factor, lo=0.0, hi=1.0, lo_open=True)
         _finite_number("alert_factor", self.alert_factor, lo=0.0, lo_open=True)
         _finite_number("stop_fraction", self.stop_fraction, lo=0.0, hi=1.0, lo_open=True)
+        _finite_number("fracture_fraction", self.fracture_fraction, lo=0.0, hi=0.5, lo_open=True)
         _finite_number("max_strain", self.max_strain, lo=0.0, lo_open=True)
         _finite_number("max_stress_ratio", self.max_stress_ratio, lo=0.0, lo_open=True)
         _require(self.post_peak_sweeps is None or (isinstance(self.post_peak_sweeps, (int, np.integer)) and self.post_peak_sweeps >= 1),
@@ -172,7 +191,7 @@ def build(tess, params: CrushParams):
     sides = tess.sides
     scene = Scene(
         polygons=polys,
-        material=Material(params.sigma_c, params.mu_s),
+        material=Material(params.sigma_c, params.mu_s, params.bond_law),
         solver=SolverSettings(
             dt=dt, tol=params.tol, max_sweeps=params.max_sweeps, check_every=params.check_every, norm=params.norm,
             strict=params.strict, alert=params.alert_factor * d0, break_velocity=vbreak, vscale=1e-3 * vbreak,
@@ -281,9 +300,17 @@ class _RunState:
     snap_peak: pd.DataFrame | None = None
     snap_prev: pd.DataFrame | None = None
     snap_pre: pd.DataFrame | None = None
+    fracture_step: int = -1  # first step that ended with two large fragments (-1: none yet)
+    after_fracture_max: float = -np.inf  # largest σ_F after the fracture step (the rubble's load)
 
     def copy(self):
         return replace(self, rows=list(self.rows))
+
+
+def large_fragments(sim: Simulation, fraction: float) -> int:
+    """Number of bonded fragments holding at least ``fraction`` of the disk's cells."""
+    counts = np.bincount(sim.labels[sim.polys])
+    return int(np.sum(counts >= fraction * len(sim.polys)))
 
 
 def crush(tess, params: CrushParams | None = None, *, progress: bool = False) -> CrushResult:
@@ -340,10 +367,15 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
             if sim.n_components > 1 and st.ncomp_prev == 1 and st.snap_pre is None and st.snap_prev is not None:
                 st.snap_pre = st.snap_prev
             st.snap_prev = _snapshot(sim, "pre_rupture", info.step)
-        if F / d > st.peak:
-            st.peak, st.peak_step = F / d, info.step
-            if params.snapshots:
-                st.snap_peak = st.snap_prev.assign(snapshot="peak")
+        if st.fracture_step < 0:
+            if F / d > st.peak:
+                st.peak, st.peak_step = F / d, info.step
+                if params.snapshots:
+                    st.snap_peak = st.snap_prev.assign(snapshot="peak")
+            if sim.n_components > 1 and large_fragments(sim, params.fracture_fraction) >= 2:
+                st.fracture_step = info.step
+        else:
+            st.after_fracture_max = max(st.after_fracture_max, F / d)
         st.ncomp_prev = sim.n_components
         bar.show(
             f"step {info.step:6d}  eps={row['strain']:.3e}  sigma/sigma_c={F / d / sc:7.4f}  peak={st.peak / sc:7.4f}  "
@@ -351,6 +383,9 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
         )
         if not params.full_curve and sim.n_components > 1 and F / d < params.stop_fraction * st.peak:
             status = "failed"
+            break
+        if not params.full_curve and st.fracture_step >= 0 and st.after_fracture_max >= st.peak:
+            status = "failed"  # fractured, and the jammed fragments carry the peak load again
             break
         if row["strain"] >= params.max_strain:
             status = "failed" if sim.n_components > 1 else "max_strain"
@@ -371,6 +406,10 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     series = pd.DataFrame(st.rows)
     summary = _summary(tess, params, k, sim, series, st.peak_step, status, wall, cpu)
     summary["post_peak_capped_steps"] = int(series.capped.sum()) if len(series) else 0
+    summary["fractured"] = st.fracture_step >= 0
+    summary["fracture_step"] = int(st.fracture_step)
+    summary["sigma_after_fracture_max_over_sigma_c"] = float(st.after_fracture_max / sc) if st.fracture_step >= 0 and np.isfinite(st.after_fracture_max) else float("nan")
+    summary["rubble_carried_peak"] = bool(st.after_fracture_max >= st.peak)
     summary["post_peak_rewinds"] = rewinds
     network = None
     if params.snapshots:

@@ -24,6 +24,8 @@ import types
 import typing
 from pathlib import Path
 
+from .scenes import BOND_LAWS
+
 from . import __version__
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -67,6 +69,10 @@ optional_number.__name__ = "number"  # argparse: "invalid number value: 'x'"
 _CRUSH_HELP = {
     "sigma_c": "tensile strength sigma_c of a bonded side, Pa",
     "mu_s": "friction coefficient mu_s of bonded and broken sides (dimensionless)",
+    "bond_law": "how a bonded side resists and breaks: 'side-plastic' (a critical side holds until it opens "
+                "or slides), 'side-brittle' (a side breaks in the step a point reaches the tensile threshold or "
+                "the side the shear threshold), 'point' (LMGC90's IQS_MOHR_DS_CLB: each end point its own "
+                "cohesive Coulomb contact); see bcm.simulation",
     "platen_friction": "platen-cell friction coefficient (dimensionless)",
     "density": "density of the cells, kg/m^3",
     "loading": "'spring': platen driven through a spring (determinate peak); "
@@ -103,6 +109,8 @@ _CRUSH_HELP = {
     "alert_factor": "contact alert distance over d0 (dimensionless)",
     "stop_fraction": "stop once sigma_F < stop_fraction * peak and the bond graph has split "
                      "(dimensionless, in (0, 1])",
+    "fracture_fraction": "the disk has fractured when two bonded fragments hold at least this fraction of "
+                         "the cells each; sigma_p is the largest stress up to that step (dimensionless, in (0, 0.5])",
     "full_curve": "run on to --max-strain instead of stopping after failure",
     "max_strain": "end of a full curve and of any velocity-mode run (strain, dimensionless)",
     "max_stress_ratio": "spring mode: give up when the spring force exceeds this times "
@@ -111,7 +119,7 @@ _CRUSH_HELP = {
     "snapshots": "record the contact network at the peak and just before rupture "
                  "(writes network.parquet)",
 }
-_CRUSH_CHOICES = {"loading": ("spring", "velocity"), "norm": ("bound", "quad"), "post_peak_start": ("below_peak", "break")}
+_CRUSH_CHOICES = {"bond_law": BOND_LAWS, "loading": ("spring", "velocity"), "norm": ("bound", "quad"), "post_peak_start": ("below_peak", "break")}
 _CRUSH_ALIASES = {"mu_s": ["--mu"]}
 # Flags of the tessellation group of `bcm crush` (dest -> flag), to detect name clashes.
 _TESS_FLAGS = {"d": "--d", "n_v": "--nv", "d0": "--d0", "lam": "--lam", "seed": "--seed",

@@ -81,18 +81,24 @@ def delassus(ne, ea, eb, npts, J, inv_m, W):
 
 @njit(cache=True)
 def bond_elements(
-    nbond, bond_a, bond_b, bond_la, bond_lb, bond_ln, bond_intact, pos, ang, e0, ea, eb, npts, J, gap, pts, key, bond_of
+    nbond, bond_a, bond_b, bond_la, bond_lb, bond_ln, bond_npts, bond_side, side_intact, pos, ang, e0, ea, eb, npts, J,
+    gap, pts, key, bond_of
 ):
-    """Append one two-point element per intact bond, at the given configuration.
+    """Append one element per bond unit whose side still holds cohesion, at the given configuration.
 
-    ``bond_la/lb`` (nbond, 2, 2): the side's end points in the frames of a and
-    b; ``bond_ln`` (nbond, 2): a's outward side normal in a's frame. The gap at
-    each end point is the separation of a's and b's copies of that point along
-    the normal. Returns the new element count.
+    A unit with ``bond_npts`` 2 is a whole side: a two-point element with one shared
+    tangential row at the side's midpoint. A unit with ``bond_npts`` 1 is one end point
+    of a side (the ``point`` law): a one-point element with its own tangential row at
+    that point; it stays in the solve while its side has cohesion at either point.
+    ``bond_la/lb`` (nbond, 2, 2): the unit's point(s) in the frames of a and b;
+    ``bond_ln`` (nbond, 2): a's outward side normal in a's frame; ``bond_side`` maps a
+    unit to its side and ``side_intact`` says which sides hold cohesion. The gap at a
+    point is the separation of a's and b's copies of it along the normal. Returns the
+    new element count.
     """
     e = e0
     for i in range(nbond):
-        if not bond_intact[i]:
+        if not side_intact[bond_side[i]]:
             continue
         a = bond_a[i]
         b = bond_b[i]
@@ -104,7 +110,8 @@ def bond_elements(
         ny = sa * bond_ln[i, 0] + ca * bond_ln[i, 1]
         mx = 0.0
         my = 0.0
-        for p in range(2):
+        np_i = bond_npts[i]
+        for p in range(np_i):
             pax = pos[a, 0] + ca * bond_la[i, p, 0] - sa * bond_la[i, p, 1]
             pay = pos[a, 1] + sa * bond_la[i, p, 0] + ca * bond_la[i, p, 1]
             pbx = pos[b, 0] + cb * bond_lb[i, p, 0] - sb * bond_lb[i, p, 1]
@@ -117,10 +124,18 @@ def bond_elements(
             _fill_row(J, e, p, nx, ny, px - pos[a, 0], py - pos[a, 1], px - pos[b, 0], py - pos[b, 1])
             mx += 0.5 * px
             my += 0.5 * py
+        if np_i == 1:
+            mx = pts[e, 0, 0]
+            my = pts[e, 0, 1]
+            pts[e, 1, 0] = mx
+            pts[e, 1, 1] = my
+            gap[e, 1] = 0.0
+            for m in range(4):
+                J[e, 1, m] = 0.0
         _fill_row(J, e, 2, -ny, nx, mx - pos[a, 0], my - pos[a, 1], mx - pos[b, 0], my - pos[b, 1])
         ea[e] = a
         eb[e] = b
-        npts[e] = 2
+        npts[e] = np_i
         key[e] = -1 - i
         bond_of[e] = i
         e += 1
@@ -214,10 +229,10 @@ def _max_separation(wv, s1, e1, s2, e2):
 
 
 @njit(cache=True)
-def _bonded(a, b, adj_start, adj_body, adj_bond, bond_intact):
+def _bonded(a, b, adj_start, adj_body, adj_bond, side_intact):
     for k in range(adj_start[a], adj_start[a + 1]):
         if adj_body[k] == b:
-            return bond_intact[adj_bond[k]]
+            return side_intact[adj_bond[k]]
     return False
 
 
@@ -232,7 +247,7 @@ def polygon_elements(
     adj_start,
     adj_body,
     adj_bond,
-    bond_intact,
+    side_intact,
     e0,
     cap,
     ea,
@@ -305,7 +320,7 @@ def polygon_elements(
                     rr = radius[a] + radius[b] + alert
                     if dx * dx + dy * dy > rr * rr:
                         continue
-                    if _bonded(a, b, adj_start, adj_body, adj_bond, bond_intact):
+                    if _bonded(a, b, adj_start, adj_body, adj_bond, side_intact):
                         continue
                     e = _collide(a, b, vstart, wv, pos, alert, nb, e, cap, ea, eb, npts, J, gap, pts, key, bond_of)
                     if e < 0:

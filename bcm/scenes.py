@@ -106,16 +106,24 @@ class Wall:
     mass: float | None = None
 
 
+BOND_LAWS = ("side-plastic", "side-brittle", "point")
+
+
 @dataclass
 class Material:
-    """σc (Pa): tensile strength of a bonded side; μs: friction of bonded and broken sides."""
+    """σc (Pa): tensile strength of a bonded side; μs: friction of bonded and broken sides;
+    bond_law: how a bonded side resists and loses its cohesion, one of :data:`BOND_LAWS`
+    (see :mod:`bcm.simulation` for each law)."""
 
     sigma_c: float = 1e7
     mu_s: float = 0.3
+    bond_law: str = "side-plastic"
 
     def validate(self):
         _finite_number("material.sigma_c", self.sigma_c, lo=0.0, lo_open=True)
         _finite_number("material.mu_s", self.mu_s, lo=0.0)
+        _require(self.bond_law in BOND_LAWS,
+                 f"material.bond_law must be one of {', '.join(repr(x) for x in BOND_LAWS)}, got {self.bond_law!r}")
 
 
 @dataclass
@@ -373,8 +381,26 @@ class Scene:
             L = np.zeros(0)
         la = np.stack([p0 - pos[bond_a], p1 - pos[bond_a]], axis=1) if nbond else np.zeros((0, 2, 2))
         lb = np.stack([p0 - pos[bond_b], p1 - pos[bond_b]], axis=1) if nbond else np.zeros((0, 2, 2))
+        n_sides = nbond
+        side_a, side_b = bond_a, bond_b
+        if self.material.bond_law == "point":
+            # one bond unit per end point of a side (unit 2 i + p is point p of side i), each
+            # with the side's normal and f_c = σc L / 2; both of a unit's slots hold its point
+            bond_a, bond_b = np.repeat(bond_a, 2), np.repeat(bond_b, 2)
+            la = np.repeat(la, 2, axis=0)
+            lb = np.repeat(lb, 2, axis=0)
+            la[1::2, 0], lb[1::2, 0] = la[1::2, 1], lb[1::2, 1]
+            la[0::2, 1], lb[0::2, 1] = la[0::2, 0], lb[0::2, 0]
+            n_world = np.repeat(n_world, 2, axis=0)
+            L = np.repeat(L, 2)
+            bond_npts = np.ones(2 * n_sides, dtype=np.int64)
+            bond_side = np.repeat(np.arange(n_sides, dtype=np.int64), 2)
+            nbond = 2 * n_sides
+        else:
+            bond_npts = np.full(nbond, 2, dtype=np.int64)
+            bond_side = np.arange(nbond, dtype=np.int64)
         # CSR adjacency of bonded pairs, to skip them in detection
-        pairs = np.concatenate([np.stack([bond_a, bond_b, np.arange(nbond)], 1), np.stack([bond_b, bond_a, np.arange(nbond)], 1)])
+        pairs = np.concatenate([np.stack([side_a, side_b, np.arange(n_sides)], 1), np.stack([side_b, side_a, np.arange(n_sides)], 1)])
         pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else np.zeros((0, 3), dtype=np.int64)
         adj_start = np.searchsorted(pairs[:, 0], np.arange(nb + 1)).astype(np.int64)
         arrays = dict(
@@ -382,7 +408,8 @@ class Scene:
             f_ext=f_ext, lverts=np.ascontiguousarray(lverts), vstart=vstart, radius=body_radius(lverts, vstart),
             polys=np.arange(npoly, dtype=np.int64), walls=np.arange(npoly, nb, dtype=np.int64), is_wall=is_wall,
             wall_normal=wall_normal, wall_mu=wall_mu, mu_s=float(self.material.mu_s), sigma_c=float(self.material.sigma_c),
-            n_bonds=nbond, bond_a=bond_a.astype(np.int64), bond_b=bond_b.astype(np.int64),
+            n_bonds=nbond, n_sides=n_sides, bond_law=self.material.bond_law, bond_npts=bond_npts, bond_side=bond_side,
+            bond_a=bond_a.astype(np.int64), bond_b=bond_b.astype(np.int64),
             bond_la=np.ascontiguousarray(la), bond_lb=np.ascontiguousarray(lb),
             bond_ln=np.ascontiguousarray(n_world), bond_length=L, bond_fc=0.5 * self.material.sigma_c * L,
             adj_start=adj_start, adj_body=np.ascontiguousarray(pairs[:, 1]).astype(np.int64),

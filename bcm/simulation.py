@@ -14,14 +14,42 @@ One step of length h with the θ-method (θ = 0.5 by default):
    than ``break_velocity`` lose their cohesion (irreversibly);
 5. ``q ← q + h ((1-θ) v_old + θ v)``.
 
-Bond-breaking rule (side level, as in the paper): a side is critical when
-a point's normal impulse sits at the tensile limit ``-f_c h`` (f_c = σc L/2)
-or when the side's total tangential impulse sits at ``μs (f1n + f2n + 2 f_c) h``.
-A critical side keeps its cohesion — and so holds its force — until the
-side opens (normal velocity at a critical point > break_velocity) or slides
-(tangential velocity of a shear-critical side > break_velocity). Then the
-pair's bond is broken for good; the two cells interact from the next step
-on through ordinary detected contacts (unilateral, Coulomb friction μs).
+Bond laws (``Material.bond_law``). Every law shifts the Coulomb cone by the
+cohesion: a bonded point's normal impulse is bounded below by ``-f_c h`` with
+f_c = σc L/2 per point (Sec. II: "the tensile threshold is given by f_c = σc L/2"),
+and loss of cohesion is irreversible. A point is *at the tensile threshold* when
+its normal impulse sits at ``-f_c h`` (:func:`at_tension_limit`, the one test the
+breaking rules and the network snapshots share).
+
+* ``side-plastic``: a side is one element, its two normal impulses and one shared
+  tangential impulse bounded by ``μs (f1n + f2n + 2 f_c) h`` ("a side-side contact
+  may lose its cohesion only when the total tangential force ... reaches the
+  sliding threshold μs(f1n + f2n + 2fc)"). A side at a threshold keeps its
+  cohesion, and so holds its threshold force, until it moves: a point at the
+  tensile threshold opens faster than ``break_velocity``, or a side at the shear
+  threshold slides faster than it (Sec. V: "the force at such a critical contact
+  cannot exceed its tensile threshold"; it "will generally not open unless
+  collectively with other contacts").
+* ``side-brittle``: the same side element; a side loses its cohesion at the end
+  of any step whose converged solution has one of its points at the tensile
+  threshold ("a side-side contact can lose its cohesion for normal force
+  f_n = -σc L/2 reached at any of the two contact points"), or its tangential
+  impulse on the shear threshold. At μs = 0 the shear threshold is zero and holds
+  at every step, so there only a slide (tangential speed above
+  ``break_velocity``) breaks a side on shear.
+* ``point``: LMGC90's IQS_MOHR_DS_CLB, the paper's code: each end point of a
+  side is its own cohesive contact with its own tangential impulse and shifted
+  cone ``|f_t,p| <= μs (f_n,p + f_c)``; a point whose step ends open (at the
+  tensile threshold) or sliding (on its cone and moving tangentially faster than
+  ``break_velocity``) loses its cohesion, the other point keeps its own. The
+  slide needs the motion because the two points of a side share one tangential
+  direction: rigid motion gives them the same tangential velocity, and how a
+  sticking side's tangential force is split between them is indeterminate. A broken point stays in the solve as a frictional unilateral point while
+  its side's other point holds; once both have broken, the cells meet through
+  ordinary detected contacts.
+
+A side whose cohesion is gone interacts from the next step on through ordinary
+detected contacts (unilateral, Coulomb friction μs).
 """
 
 from __future__ import annotations
@@ -69,11 +97,26 @@ def free_velocity(vel, inv_m0, imposed, v_imposed, f_ext, has_force, h, theta, t
         out_inv_m[b, d] = 1.0 / meff
 
 
+CRITICAL_REL = 1e-9  # a normal impulse within this relative distance of -f_c h is at the threshold
+
+
 @njit(cache=True)
-def gap_terms(ne, npts, gap, bond_of, gap_tol, h, theta, gv):
+def at_tension_limit(r, c):
+    """True when normal impulse ``r`` sits at the tensile limit ``-c`` (c > 0: cohesive)."""
+    return c > 0.0 and r + c <= CRITICAL_REL * (abs(r) + c)
+
+
+@njit(cache=True)
+def at_shear_limit(rt, lim):
+    """True when tangential impulse ``rt`` sits on the friction bound ``lim`` (>= 0)."""
+    return abs(rt) >= lim - CRITICAL_REL * (abs(rt) + abs(lim))
+
+
+@njit(cache=True)
+def gap_terms(ne, npts, gap, coh, gap_tol, h, theta, gv):
     """Velocity allowance max(g - gap_tol, 0)/(θ h) of each normal row.
 
-    Bonded sides get none: they are glued, and the tiny separations that
+    Cohesive rows (coh > 0) get none: they are glued, and the tiny separations that
     integration drift gives them are not compatible with rigid motion — in a
     hyperstatic network such requests have no solution and NLGS creeps
     along a self-stress forever. For the same reason a gap below
@@ -81,7 +124,7 @@ def gap_terms(ne, npts, gap, bond_of, gap_tol, h, theta, gv):
     """
     for e in range(ne):
         for p in range(2):
-            g = gap[e, p] if (p < npts[e] and bond_of[e] < 0) else 0.0
+            g = gap[e, p] if (p < npts[e] and coh[e] == 0.0) else 0.0
             gv[e, p] = max(g - gap_tol, 0.0) / (theta * h)
 
 
@@ -91,24 +134,34 @@ def apply_all(ne, ea, eb, J, r, vel, inv_m):
         apply_impulse(J, e, ea[e], eb[e], r[e, 0], r[e, 1], r[e, 2], vel, inv_m)
 
 
+LAW_PLASTIC, LAW_BRITTLE, LAW_POINT = 0, 1, 2
+LAW_CODES = {"side-plastic": LAW_PLASTIC, "side-brittle": LAW_BRITTLE, "point": LAW_POINT}
+
+
 @njit(cache=True)
-def detect_breaks(ne, ea, eb, npts, J, r, coh, mu, bond_of, vel, vbreak, out_bond, out_mode):
-    """Bonds to break: critical side that opens or slides. Returns how many."""
+def detect_breaks(ne, ea, eb, npts, J, r, coh, mu, bond_of, vel, vbreak, law, out_bond, out_mode):
+    """Bond units that lose their cohesion this step, by the bond law ``law``
+    (module docstring); mode 1 tension, 2 shear. Returns how many."""
     nbrk = 0
     for e in range(ne):
         i = bond_of[e]
-        if i < 0:
+        c = coh[e]
+        if i < 0 or c <= 0.0:
             continue
         a = ea[e]
         b = eb[e]
-        c = coh[e]
         mode = 0
-        for p in range(2):
-            if r[e, p] + c <= 1e-9 * (abs(r[e, p]) + c) and _rel_vel(J, e, p, vel, a, b) > vbreak:
+        for p in range(npts[e]):
+            if at_tension_limit(r[e, p], c) and (law != LAW_PLASTIC or _rel_vel(J, e, p, vel, a, b) > vbreak):
                 mode = 1
-        nn = r[e, 0] + r[e, 1] + 2.0 * c
-        if mode == 0 and abs(r[e, 2]) >= mu[e] * nn - 1e-9 * (abs(r[e, 2]) + mu[e] * abs(nn)):
-            if abs(_rel_vel(J, e, 2, vel, a, b)) > vbreak:
+        nn = r[e, 0] + c if npts[e] == 1 else r[e, 0] + r[e, 1] + 2.0 * c
+        if mode == 0 and at_shear_limit(r[e, 2], mu[e] * nn):
+            # side-brittle: reaching the side's bound breaks it, except at mu = 0, where the bound
+            # is zero and always reached. Elsewhere the point must slide: the plastic law's rule,
+            # and the point law's, whose two points of a side have the same tangential row, so
+            # how the side's tangential impulse is split between them (and which point sits on
+            # its cone while the side sticks) is the solver's choice, not the model's
+            if (law == LAW_BRITTLE and mu[e] > 0.0) or abs(_rel_vel(J, e, 2, vel, a, b)) > vbreak:
                 mode = 2
         if mode > 0:
             out_bond[nbrk] = i
@@ -150,6 +203,10 @@ class Simulation:
         self.bond_r = np.zeros((self.n_bonds, 3))
         self.bond_dr = np.zeros((self.n_bonds, 3))
         self.bond_intact = np.ones(self.n_bonds, dtype=np.bool_)
+        self.law_code = LAW_CODES[self.bond_law]
+        # sides that hold cohesion at one point at least: the bond units themselves under a
+        # side law (the same array), the pairs of point units under the point law
+        self.side_intact = self.bond_intact if self.law_code != LAW_POINT else np.ones(self.n_sides, dtype=np.bool_)
         self.bond_break_step = np.full(self.n_bonds, -1, dtype=np.int64)
         self.bond_break_mode = np.zeros(self.n_bonds, dtype=np.int64)
         self.prev_key = np.empty(0, dtype=np.int64)
@@ -207,15 +264,15 @@ class Simulation:
             ne = 0
             if bonds:
                 ne = ct.bond_elements(
-                    self.n_bonds, self.bond_a, self.bond_b, self.bond_la, self.bond_lb, self.bond_ln, self.bond_intact,
-                    pos, ang, 0, *args,
+                    self.n_bonds, self.bond_a, self.bond_b, self.bond_la, self.bond_lb, self.bond_ln, self.bond_npts,
+                    self.bond_side, self.side_intact, pos, ang, 0, *args,
                 )
             nbe = ne
             ne = ct.wall_elements(self.walls, self.wall_normal, self.polys, self.radius, self.vstart, self.wv, pos, alert, ne, self.cap, *args)
             if ne >= 0 and polygons:
                 ne = ct.polygon_elements(
                     self.polys, self.radius, self.vstart, self.wv, pos, alert, self.adj_start, self.adj_body,
-                    self.adj_bond, self.bond_intact, ne, self.cap, *args,
+                    self.adj_bond, self.side_intact, ne, self.cap, *args,
                 )
             if ne >= 0:
                 return ne, nbe
@@ -233,7 +290,9 @@ class Simulation:
         self.ne = ne
         self.n_bond_elements = nbe
         # material per element
-        self.coh[:nbe] = self.bond_fc[self.bond_of[:nbe]] * s.dt
+        bo = self.bond_of[:nbe]
+        # a broken point of a side that still holds at its other point: cohesion 0
+        self.coh[:nbe] = np.where(self.bond_intact[bo], self.bond_fc[bo] * s.dt, 0.0)
         self.coh[nbe:ne] = 0.0
         self.mu[:nbe] = self.mu_s
         isw = self.is_wall[self.ea[nbe:ne]]
@@ -255,7 +314,7 @@ class Simulation:
         )
         ct.delassus(ne, self.ea, self.eb, self.npts, self.J, self.inv_m, self.W)
         side_inverse(ne, self.npts, self.W, self.Wi)
-        gap_terms(ne, self.npts, self.gap, self.bond_of, 1e-3 * s.alert, h, th, self.gv)
+        gap_terms(ne, self.npts, self.gap, self.coh, 1e-3 * s.alert, h, th, self.gv)
         ct.warm_start(
             ne, self.key, self.r, self.r_base, self.prev_key, self.prev_r, self.prev_dr, self.bond_of, self.bond_r,
             self.bond_dr, s.extrapolate,
@@ -324,10 +383,13 @@ class Simulation:
         # bond breaking from the end-of-step velocities
         out_b = np.empty(max(nbe, 1), dtype=np.int64)
         out_m = np.empty(max(nbe, 1), dtype=np.int64)
-        nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh, self.mu, self.bond_of, vel, s.break_velocity, out_b, out_m)
+        nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh, self.mu, self.bond_of, vel,
+                             s.break_velocity, self.law_code, out_b, out_m)
         if nbrk:
             idx = out_b[:nbrk]
             self.bond_intact[idx] = False
+            if self.law_code == LAW_POINT:
+                self.side_intact[:] = self.bond_intact.reshape(-1, 2).any(axis=1)
             self.bond_break_step[idx] = self.step_index
             self.bond_break_mode[idx] = out_m[:nbrk]
             self.bond_r[idx] = 0.0
@@ -365,9 +427,13 @@ class Simulation:
         return P, X
 
     def bond_table(self):
-        """One row per bond: bodies, length, intact, break step and mode ("", "tension", "shear")."""
+        """One row per bond unit (a side; under the point law an end point of a side): its side,
+        point (-1: the whole side), bodies, side length, intact, break step and mode ("",
+        "tension", "shear")."""
+        point = np.tile([0, 1], self.n_sides) if self.law_code == LAW_POINT else np.full(self.n_bonds, -1)
         return pd.DataFrame(
-            dict(bond=np.arange(self.n_bonds), body_a=self.bond_a, body_b=self.bond_b, length=self.bond_length,
+            dict(bond=np.arange(self.n_bonds), side=self.bond_side, point=point, body_a=self.bond_a, body_b=self.bond_b,
+                 length=self.bond_length,
                  intact=self.bond_intact, break_step=self.bond_break_step,
                  break_mode=np.array(["", "tension", "shear"])[self.bond_break_mode])
         )
