@@ -39,6 +39,7 @@ include: "workflow/rules/simulation.smk"
 include: "workflow/rules/aggregation.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/benchmarks.smk"
+include: "workflow/rules/readings.smk"
 
 
 if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "accuracy.smk")):
@@ -54,6 +55,9 @@ localrules:
     figure,
     summary,
     run_cost,
+    readings,
+    readings_report,
+    fig_readings,
 
 
 rule all:

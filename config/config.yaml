@@ -104,6 +104,45 @@ fig9:
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
 
 # ---------------------------------------------------------------------------------------------
+# Readings study (`snakemake -c2 readings` -> results/readings.md, results/tables/readings.csv,
+# results/figures/readings.{png,pdf}): which reading of the model's open choices reproduces the
+# paper's headline numbers, at reduced size. A reading is one level of each factor:
+#   bond_law        side-plastic | side-brittle | point (bcm.simulation, "Bond laws")
+#   pole            flat | vertex (the disk polygon at the platens)
+#   platen_friction the config's 0.3, and frictionless platens
+#   regime          a named loading/solver regime of `regimes` below
+# The screen varies one factor at a time from `base` with each bond law (Fig 6's disks); the
+# headline readings are measured on the reduced Fig 6, 7 and 9 sets.
+readings:
+  base: {bond_law: side-plastic, pole: flat, platen_friction: 0.3, regime: spring}
+  levels:
+    bond_law: [side-plastic, side-brittle, point]
+    pole: [flat, vertex]
+    platen_friction: [0.3, 0.0]
+    regime: [spring, lmgc90_v2e-5, lmgc90_v2e-6, lmgc90_v2e-7, lmgc90_v2e-8]
+  regimes:
+    spring: {}   # the converged spring loading of the crush block above
+    # the paper's code: imposed platen velocity, plain NLGS, Quad norm at 1.666e-4, 3000 sweeps
+    # at most per step (LMGC90-like), over three decades of platen step; a run that has not
+    # fractured by max_steps is right-censored there
+    lmgc90_v2e-5: {loading: velocity, strain_step: 2.0e-5, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}
+    lmgc90_v2e-6: {loading: velocity, strain_step: 2.0e-6, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}
+    lmgc90_v2e-7: {loading: velocity, strain_step: 2.0e-7, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}
+    lmgc90_v2e-8: {loading: velocity, strain_step: 2.0e-8, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}
+  crush: {}      # overrides of the crush block for every crush of the study
+  screen: {n_v: 200, lam: 0.8, seed: 1, samples: 4, mu_s: [0.0, 0.3, 1.0]}
+  headline:
+    # factor levels over `base`, one reading each
+    readings:
+      - {}
+      - {bond_law: side-brittle}
+      - {bond_law: point}
+    # one seed base for the three sets, so their common disks are one crush
+    fig6: {n_v: 200, lam: 0.8, seed: 1, samples: 9, mu_s: [0.0, 0.3, 1.0]}
+    fig7: {n_v: 200, lam: [0.0, 0.8], seed: 1, samples: 30, mu_s: 0.3}
+    fig9: {n_v: [50, 100, 200, 500], lam: 0.8, seed: 1, samples: 8, mu_s: 0.3}
+
+# ---------------------------------------------------------------------------------------------
 # Accuracy instruments (workflow/rules/accuracy.smk):
 #   snakemake -c2 workprecision  -> results/tables/work_precision.csv, results/figures/work_precision.{png,pdf},
 #                                   results/accuracy/work_precision_report.md

@@ -8,6 +8,7 @@ AGG_NEEDS = {
     "fig7": {"series": [], "network": False, "tess": False},
     "fig8": {"series": [], "network": True, "tess": True},
     "fig9": {"series": [], "network": False, "tess": False},
+    "readings": {"series": [], "network": False, "tess": False},
 }
 
 
@@ -51,7 +52,7 @@ rule aggregate:
     log:
         "results/logs/aggregate/{fig}.log",
     wildcard_constraints:
-        fig="fig4|fig5|fig6|fig7|fig8|fig9",
+        fig="fig4|fig5|fig6|fig7|fig8|fig9|readings",
     conda:
         "../envs/bcm.yaml"
     params:

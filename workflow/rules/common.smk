@@ -70,8 +70,9 @@ FIG_RUNS = {f: [] for f in FIGURES}  # figure -> [{"run": id, labels...}]
 FIG_TESS = {f: [] for f in FIGURES}  # figure -> [{"tess": id, labels...}]
 
 
-def tess_id(lam, seed, n_v=None, d0=None, d=None):
+def tess_id(lam, seed, n_v=None, d0=None, d=None, pole=None):
     d = config["d"] if d is None else d
+    pole = config["pole"] if pole is None else pole
     spec = {
         "d": float(d),
         "n_v": None if n_v is None else int(n_v),
@@ -79,10 +80,13 @@ def tess_id(lam, seed, n_v=None, d0=None, d=None):
         "lam": float(lam),
         "seed": int(seed),
         "boundary_sides": config.get("boundary_sides"),
-        "pole": config["pole"],
+        "pole": pole,
     }
     size = f"nv{n_v}" if n_v is not None else f"d0{_fmt(d0)}"
-    tid = f"d{_fmt(d)}_{size}_lam{_fmt(lam)}_s{seed}"
+    # the config's pole keeps the plain id; another pole (the readings study) is named in it
+    tid = f"d{_fmt(d)}_{size}_lam{_fmt(lam)}_s{seed}" + (
+        "" if pole == config["pole"] else f"_{pole}"
+    )
     TESS[tid] = spec
     return tid
 
@@ -230,10 +234,86 @@ def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
             raise ValueError(f"config key {where}: {exc}") from None
 
 
+READING_FACTORS = ("bond_law", "pole", "platen_friction", "regime")
+READINGS = {}  # reading name -> {factor: level}
+FIG_RUNS["readings"] = (
+    []
+)  # one row per crush of the readings study (labels: reading, stage, set, ...)
+
+
+def reading_name(r):
+    return f"{r['bond_law']}|{r['pole']}|pf{_fmt(r['platen_friction'])}|{r['regime']}"
+
+
+def _reading_runs(r, stage, cfg, sets):
+    """Plan the crushes of reading ``r`` on the sets ``sets`` of the config block ``cfg``."""
+    name = reading_name(r)
+    READINGS[name] = dict(r)
+    over = dict(config["readings"]["regimes"][r["regime"]])
+    over.update(bond_law=r["bond_law"], platen_friction=r["platen_friction"])
+    for set_name in sets:
+        c = cfg[set_name]
+        lams = c["lam"] if isinstance(c["lam"], list) else [c["lam"]]
+        nvs = c["n_v"] if isinstance(c["n_v"], list) else [c["n_v"]]
+        mus = c["mu_s"] if isinstance(c["mu_s"], list) else [c["mu_s"]]
+        for lam in lams:
+            for n_v in nvs:
+                for k in range(c["samples"]):
+                    t = tess_id(lam, c["seed"] + k, n_v=n_v, pole=r["pole"])
+                    for mu in mus:
+                        FIG_RUNS["readings"].append(
+                            {
+                                "run": run_id(t, "readings", mu_s=mu, **over),
+                                "reading": name,
+                                "stage": stage,
+                                "set": set_name,
+                                "lam": lam,
+                                "n_v_set": n_v,
+                                "mu_s_set": mu,
+                                "sample": k,
+                                **{f"r_{f}": r[f] for f in READING_FACTORS},
+                            }
+                        )
+
+
+def _plan_readings():
+    """The readings study: the screen varies one factor at a time from the base reading of each
+    bond law (Fig 6's set); the headline readings are measured on Fig 6, 7 and 9's sets.
+    """
+    rc = config["readings"]
+    named = [rc["base"]["regime"], *rc["levels"]["regime"]]
+    named += [c["regime"] for c in rc["headline"]["readings"] if "regime" in c]
+    for reg in named:
+        if reg not in rc["regimes"]:
+            raise ValueError(
+                f"config key readings: regime {reg!r} is not defined in readings.regimes "
+                f"(defined: {', '.join(rc['regimes'])})"
+            )
+    for law in rc["levels"]["bond_law"]:
+        base = {**rc["base"], "bond_law": law}
+        variants = [base] + [
+            {**base, f: lev}
+            for f in READING_FACTORS
+            if f != "bond_law"
+            for lev in rc["levels"][f]
+            if lev != base[f]
+        ]
+        for r in variants:
+            _reading_runs(r, "screen", rc, ["screen"])
+    for combo in rc["headline"]["readings"]:
+        _reading_runs(
+            {**rc["base"], **combo},
+            "headline",
+            rc["headline"],
+            ["fig6", "fig7", "fig9"],
+        )
+
+
 strict_integers(
     config, os.path.join(workflow.basedir, "workflow/schemas/config.schema.yaml")
 )
 _plan()
+_plan_readings()
 
 
 # Scheduling: longest crushes first. Snakemake starts the ready jobs of highest priority first, so

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: bcm workflow configuration (see config/config.yaml for the meaning of every key)
 type: object
 additionalProperties: false
-required: [d, pole, crush, stats, fig1, fig4, fig5, fig6, fig7, fig8, fig9, accuracy, benchmarks]
+required: [d, pole, crush, stats, fig1, fig4, fig5, fig6, fig7, fig8, fig9, readings, accuracy, benchmarks]
 $defs:
   pos: {type: number, exclusiveMinimum: 0}
   lam: {type: number, minimum: 0, exclusiveMaximum: 0.83}
@@ -14,6 +14,24 @@ $defs:
     minItems: 1
     uniqueItems: true
     items: {$ref: "#/$defs/lam"}
+  reading:
+    type: object
+    additionalProperties: false
+    properties:
+      bond_law: {enum: [side-plastic, side-brittle, point]}
+      pole: {enum: [flat, vertex]}
+      platen_friction: {type: number, minimum: 0}
+      regime: {type: string}
+  reading_set:
+    type: object
+    additionalProperties: false
+    required: [n_v, lam, seed, samples, mu_s]
+    properties:
+      n_v: {oneOf: [{$ref: "#/$defs/nv"}, {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/nv"}}]}
+      lam: {oneOf: [{$ref: "#/$defs/lam"}, {$ref: "#/$defs/lamlist"}]}
+      seed: {$ref: "#/$defs/seed"}
+      samples: {$ref: "#/$defs/samples"}
+      mu_s: {oneOf: [{type: number, minimum: 0}, {type: array, minItems: 1, uniqueItems: true, items: {type: number, minimum: 0}}]}
   acc_disk:
     type: object
     additionalProperties: false
@@ -44,6 +62,7 @@ $defs:
       sigma_c: {$ref: "#/$defs/pos"}
       mu_s: {type: number, minimum: 0}
       platen_friction: {type: number, minimum: 0}
+      bond_law: {enum: [side-plastic, side-brittle, point]}
       density: {$ref: "#/$defs/pos"}
       loading: {enum: [spring, velocity]}
       load_step: {type: number, exclusiveMinimum: 0, maximum: 0.5}
@@ -63,6 +82,7 @@ $defs:
       strict: {type: boolean}
       alert_factor: {$ref: "#/$defs/pos"}
       stop_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      fracture_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.5}
       full_curve: {type: boolean}
       max_strain: {$ref: "#/$defs/pos"}
       max_stress_ratio: {$ref: "#/$defs/pos"}
@@ -83,6 +103,34 @@ properties:
       reference_nv: {type: array, items: {type: integer, minimum: 2}}
       kernel_nv: {type: integer, minimum: 2}
       kernel_sweeps: {type: integer, minimum: 1}
+  readings:
+    type: object
+    additionalProperties: false
+    required: [base, levels, regimes, crush, screen, headline]
+    properties:
+      base:
+        allOf: [{$ref: "#/$defs/reading"}, {required: [bond_law, pole, platen_friction, regime]}]
+      levels:
+        type: object
+        additionalProperties: false
+        required: [bond_law, pole, platen_friction, regime]
+        properties:
+          bond_law: {type: array, minItems: 1, uniqueItems: true, items: {enum: [side-plastic, side-brittle, point]}}
+          pole: {type: array, minItems: 1, uniqueItems: true, items: {enum: [flat, vertex]}}
+          platen_friction: {type: array, minItems: 1, uniqueItems: true, items: {type: number, minimum: 0}}
+          regime: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+      regimes: {type: object, minProperties: 1, additionalProperties: {$ref: "#/$defs/crush"}}
+      crush: {$ref: "#/$defs/crush"}
+      screen: {$ref: "#/$defs/reading_set"}
+      headline:
+        type: object
+        additionalProperties: false
+        required: [readings, fig6, fig7, fig9]
+        properties:
+          readings: {type: array, items: {$ref: "#/$defs/reading"}}
+          fig6: {$ref: "#/$defs/reading_set"}
+          fig7: {$ref: "#/$defs/reading_set"}
+          fig9: {$ref: "#/$defs/reading_set"}
   accuracy:
     type: object
     additionalProperties: false

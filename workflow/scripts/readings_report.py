@@ -1,0 +1,160 @@
+"""results/readings.md and results/tables/readings.csv: the paper's headline numbers per reading.
+
+One row of the table per (reading, stage, quantity): the reading's factor levels, our value with
+its interval, the paper's value where it gives one, and a verdict. Quantities:
+* sp_mu<μ>: mean σp/σc over the disks that fractured at that μs (t interval); the disks that did
+  not are right-censored and counted apart (n - n_failed), never averaged in;
+* mu_ratio: sp_mu1 / sp_mu0 (the paper's "rather weak" dependence, 1.2 / 0.4 = 3), interval by a
+  paired bootstrap of the disks;
+* m_lam<λ>: Weibull modulus (censored MLE, unbiased, Monte Carlo interval; figlib);
+* b_lam<λ>: size exponent of σp ∝ n_v^-b (figlib.power_law, bootstrap interval).
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(snakemake.input.lib)))  # noqa: F821
+import figlib  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+stats = snakemake.params.stats  # noqa: F821
+base = snakemake.params.base  # noqa: F821
+ci, n_boot, seed = stats["ci"], stats["n_boot"], stats["seed"]
+df = pd.read_parquet(snakemake.input.data)  # noqa: F821
+df["sp"] = df["sigma_p_over_sigma_c"]
+df["ok"] = figlib.failed(df)
+FACTORS = ["bond_law", "pole", "platen_friction", "regime"]
+PAPER = {"sp_mu0": figlib.PAPER["sp_mu0"], "sp_mu1": figlib.PAPER["sp_mu1"],
+         "mu_ratio": figlib.PAPER["sp_mu1"] / figlib.PAPER["sp_mu0"],
+         "m_lam0": figlib.PAPER["m_lam0"], "m_lam0.8": figlib.PAPER["m_lam08"], "b_lam0.8": figlib.PAPER["b_lam08"]}
+
+
+def verdict(v, lo, hi, paper):
+    if not np.isfinite(paper):
+        return ""
+    if not np.isfinite(v):
+        return "no estimate"
+    if np.isfinite(lo) and np.isfinite(hi) and lo <= paper <= hi:
+        return "agrees"
+    side = "below" if paper < (lo if np.isfinite(lo) else v) else "above"
+    return f"differs: paper {side}, ours/paper = {v / paper:.2f}"
+
+
+rows = []
+
+
+def add(g, stage, quantity, value, lo, hi, n, n_failed, note=""):
+    paper = PAPER.get(quantity, np.nan)
+    first = g.iloc[0]
+    rows.append(dict(reading=first.reading, stage=stage, **{f: first[f"r_{f}"] for f in FACTORS},
+                     quantity=quantity, value=value, lo=lo, hi=hi, paper=paper, n=n, n_failed=n_failed,
+                     verdict=verdict(value, lo, hi, paper), note=note, wall_time_s=float(g.wall_time.sum())))
+
+
+def fig6_rows(g, stage):
+    by_mu = {}
+    for mu, gm in g.groupby("mu_s_set"):
+        ok = gm[gm.ok]
+        m, lo, hi = figlib.mean_ci(ok.sp, ci)
+        cens = gm[~gm.ok]
+        note = f"{len(cens)} not fractured (held >= {cens.sp.min():.3g})" if len(cens) else ""
+        add(gm, stage, f"sp_mu{mu:g}", m, lo, hi, len(gm), len(ok), note)
+        by_mu[mu] = gm.set_index("sample")
+    if 0.0 in by_mu and 1.0 in by_mu:
+        a, b = by_mu[0.0], by_mu[1.0]
+        both = a.index.intersection(b.index)
+        a, b = a.loc[both], b.loc[both]
+        keep = (a.ok & b.ok).to_numpy()
+        x, y = a.sp.to_numpy()[keep], b.sp.to_numpy()[keep]
+        ratio, lo, hi = np.nan, np.nan, np.nan
+        if len(x) >= 2:
+            ratio = y.mean() / x.mean()
+            rng = np.random.default_rng(seed)
+            idx = rng.integers(0, len(x), (n_boot, len(x)))
+            boots = y[idx].mean(axis=1) / x[idx].mean(axis=1)
+            lo, hi = np.quantile(boots, [(1 - ci) / 2, (1 + ci) / 2])
+        add(g, stage, "mu_ratio", ratio, lo, hi, len(both), int(keep.sum()),
+            "disks fractured at both mu_s" + (f"; {int((~keep).sum())} left out" if (~keep).any() else ""))
+
+
+for name, g in df.groupby("reading", sort=False):
+    for stage, gs in g.groupby("stage", sort=False):
+        if stage == "screen":
+            fig6_rows(gs, "screen")
+            continue
+        fig6_rows(gs[gs.set == "fig6"], "headline")
+        for lam, gl in gs[gs.set == "fig7"].groupby("lam"):
+            ok = gl[gl.ok]
+            w = figlib.weibull_fit(ok.sp.to_numpy(), gl[~gl.ok].sp.to_numpy(), ci=ci, n_boot=n_boot, seed=seed)
+            add(gl, "headline", f"m_lam{lam:g}", w["m"], w["m_lo"], w["m_hi"], len(gl), len(ok),
+                f"sigma_w = {w['sigma_w']:.3g}")
+        g9 = gs[gs.set == "fig9"]
+        for lam, gl in g9.groupby("lam"):
+            groups = [(nv, gv[gv.ok].sp.to_numpy()) for nv, gv in gl.groupby("n_cells")]
+            pl = figlib.power_law(groups, ci=ci, n_boot=n_boot, seed=seed)
+            add(gl, "headline", f"b_lam{lam:g}", pl["b"], pl["b_lo"], pl["b_hi"], len(gl), int(gl.ok.sum()),
+                f"{pl['points']} n_v points")
+
+table = pd.DataFrame(rows)
+figlib.outdir(snakemake.output.table)  # noqa: F821
+table.to_csv(snakemake.output.table, index=False)  # noqa: F821
+
+
+# ---------------------------------------------------------------- the report
+def cell(r, q):
+    if not np.isfinite(r.value):
+        return f"– ({r.n_failed}/{r.n})" if q.startswith("sp_") else "–"
+    txt = f"{r.value:.3g}"
+    if np.isfinite(r.lo):
+        txt += f" [{r.lo:.3g}, {r.hi:.3g}]"
+    if r.n_failed < r.n and q.startswith("sp_"):
+        txt += f" ({r.n_failed}/{r.n})"
+    return txt
+
+
+def wide(stage, quantities):
+    t = table[table.stage == stage]
+    out = ["| reading | " + " | ".join(quantities) + " |", "|---" * (len(quantities) + 1) + "|"]
+    paper = ["paper"] + [f"{PAPER[q]:.3g}" if q in PAPER else "–" for q in quantities]
+    out.append("| " + " | ".join(paper) + " |")
+    for name, g in t.groupby("reading", sort=False):
+        g = g.set_index("quantity")
+        out.append(f"| {name} | " + " | ".join(cell(g.loc[q], q) if q in g.index else "–" for q in quantities) + " |")
+    return out
+
+
+lines = [
+    "# Readings: which reading of the model reproduces the paper",
+    "",
+    "A reading is one level of each open choice: bond law | pole | platen friction | loading regime",
+    f"(`readings` in config/config.yaml; base reading {base}). Each number is ours with its {ci:.0%}",
+    "interval; σp/σc is the mean over the disks that fractured, with (fractured/all) when some did not",
+    "(those are right-censored, never averaged in). `mu_ratio` = σp(μs = 1)/σp(μs = 0), paired by disk.",
+    "",
+    "## Headline numbers",
+    "",
+]
+qs = ["sp_mu0", "sp_mu0.3", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"]
+lines += wide("headline", qs)
+lines += ["", "Verdicts (ours against the paper, by interval):", ""]
+for name, g in table[(table.stage == "headline") & table.verdict.ne("")].groupby("reading", sort=False):
+    lines.append(f"- **{name}**: " + "; ".join(f"{r.quantity} {r.verdict}" for r in g.itertuples()))
+lines += ["", "## Screen (one factor at a time from each law's base reading, Fig 6's set)", ""]
+lines += wide("screen", ["sp_mu0", "sp_mu0.3", "sp_mu1", "mu_ratio"])
+# the fracture definition: runs whose fragments carried the peak again after the split
+lines += ["", "## Failure definition", "",
+          "σp is the largest σ_F up to the step at which the disk splits into two fragments of at least",
+          f"{df.p_fracture_fraction.iloc[0]:.0%} of its cells each. Where the stress falls after that split, the running maximum of the run",
+          "is the same number; where the jammed fragments carry the peak load again, the running maximum",
+          "would measure the rubble instead. Runs of each law:", "",
+          "| bond law | runs | fractured | fragments carried σp again | never fractured |", "|---|---|---|---|---|"]
+for law, g in df.groupby("r_bond_law"):
+    lines.append(f"| {law} | {len(g)} | {int(g.fractured.sum())} | {int(g.rubble_carried_peak.sum())} | "
+                 f"{int((~g.fractured).sum())} |")
+hours = df.groupby("r_bond_law").wall_time.sum() / 3600
+lines += ["", f"{len(df)} crushes; crush-loop time per bond law (h, one core): "
+          + ", ".join(f"{k} {v:.2f}" for k, v in hours.items()) + ".", ""]
+with open(snakemake.output.report, "w") as f:  # noqa: F821
+    f.write("\n".join(lines) + "\n")
+with open(snakemake.log[0], "w") as f:  # noqa: F821
+    print(f"{len(df)} runs, {df.reading.nunique()} readings, {len(table)} rows", file=f)
