@@ -183,3 +183,42 @@ def test_crush_peak_is_below_the_limit_analysis_bound(law):
     s = res.summary
     assert s["status"] == "failed" and s["fractured"], s["status"]
     assert 0.0 < s["sigma_p_over_sigma_c"] <= lim.sigma_over_sigma_c * (1 + 1e-3), (s["sigma_p_over_sigma_c"], lim.sigma_over_sigma_c)
+
+
+# ---------------------------------------------------------------------------
+# failure as the paper defines it (bcm.brazilian, "Failure")
+# ---------------------------------------------------------------------------
+FAST = dict(load_step=0.01, tol=1e-6, max_stress_ratio=6.0)
+
+
+def test_sigma_p_is_the_peak_at_fracture_when_the_rubble_jams():
+    """Brittle sides at μs = 1 (n_v = 30, seed 2): the bond graph splits into two large
+    fragments, and the jammed fragments then carry more than the load at the split. σp is the
+    largest σ_F up to the fracture step, not the running maximum of the run, and the run stops
+    once the fragments carry σp again instead of loading the rubble to the censoring load."""
+    res = crush(generate(0.01, n_v=30, lam=0.8, seed=2), CrushParams(mu_s=1.0, bond_law="side-brittle", **FAST))
+    s, se = res.summary, res.series
+    k = s["fracture_step"]
+    assert s["fractured"] and s["status"] == "failed" and s["rubble_carried_peak"]
+    assert k >= s["peak_step"] >= 0
+    sp = s["sigma_p"]
+    assert sp == se.sigma_F[se.step <= k].max()
+    after = se.sigma_F[se.step > k]
+    assert after.max() >= sp and se.sigma_F.max() > sp, "this run must be one where the definition matters"
+    assert s["sigma_after_fracture_max_over_sigma_c"] == pytest.approx(after.max() / 1e7, rel=1e-12)
+    assert se.sigma_spring.iloc[-1] < 6.0 * 1e7, "the rubble was loaded to the censoring stress"
+
+
+def test_fracture_definition_changes_nothing_where_the_stress_falls():
+    """Today's plastic law (n_v = 30, seed 2, μs = 0.3): the stress falls after the split, so σp
+    is the running maximum of the whole run, as it was before fracture was defined."""
+    res = crush(generate(0.01, n_v=30, lam=0.8, seed=2), CrushParams(mu_s=0.3, **FAST))
+    s, se = res.summary, res.series
+    assert s["fractured"] and not s["rubble_carried_peak"] and s["status"] == "failed"
+    assert s["sigma_p"] == se.sigma_F.max()
+    assert se.sigma_F.iloc[-1] < 0.5 * s["sigma_p"]
+
+
+def test_fracture_fraction_is_validated():
+    with pytest.raises(InputError, match="fracture_fraction"):
+        CrushParams(fracture_fraction=0.7).validate()
