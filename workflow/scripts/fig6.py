@@ -29,7 +29,9 @@ for mu, g in df.groupby("mu_s_set"):
                      if (g.limit_status == "bounded").any() else np.nan,
                      limit_n_unbounded=int((g.limit_status != "bounded").sum())))
 t = pd.DataFrame(rows)
-fig, ax = plt.subplots(figsize=(5.5, 4.2))
+# constrained layout: the legend below the axes (fig.legend "outside") gets its own room, so it can
+# never cover data, whatever the values (the mu_s 0.6-1 points and their bars fill the right side)
+fig, ax = plt.subplots(figsize=(5.5, 4.2), layout="constrained")
 ax.errorbar(t.mu_s, t["mean"], yerr=t["std"], fmt="o-", color="tab:blue", capsize=3,
             label=r"failed runs: mean $\pm$ s.d.")
 nf = df[~figlib.failed(df)]
@@ -45,6 +47,9 @@ ax.set_xlabel(r"$\mu_s$")
 ax.set_ylabel(r"$\langle\sigma_p\rangle/\sigma_c$")
 r0 = df.iloc[0]
 ax.set_title(rf"$\sigma_c$ = {r0.p_sigma_c / 1e6:g} MPa, $\lambda$ = {r0.tess_lam:g}, $n_v$ = {int(r0.tess_n_v)}", fontsize=10)
-ax.legend(fontsize=7, loc="center right")
+h, lab = ax.get_legend_handles_labels()
+o = sorted(range(len(lab)), key=lambda i: not lab[i].startswith("failed runs"))  # the mean first
+fig.legend([h[i] for i in o], [lab[i] for i in o], fontsize=7, loc="outside lower center", ncol=3,
+           columnspacing=1.2, handletextpad=0.4)
 figlib.save(fig, snakemake)
 t.to_csv(snakemake.output.table, index=False)
