@@ -65,3 +65,4 @@ rule all:
     input:
         rules.figures.input,
         rules.run_cost.output,
+        rules.readings.input,

@@ -37,6 +37,7 @@ fig9:
   crush: {mu_s: 0.0}
 
 benchmarks: {nv: [20, 40], lam: [0.8, 0.0], other_lam_max_nv: 20, baseline_max_nv: 40, reference_nv: [40], kernel_nv: 100, kernel_sweeps: 100}
+# A tiny readings study: every bond law, both poles, the spring and one paper-regime loading.
 readings:
   levels:
     bond_law: [side-plastic, side-brittle, point]
@@ -45,9 +46,10 @@ readings:
     regime: [spring, lmgc90_v2e-5]
   regimes:
     lmgc90_v2e-5: {max_steps: 400}
+  crush: {max_stress_ratio: 3.0}
   screen: {n_v: 20, samples: 2, mu_s: [0.0, 1.0]}
   headline:
     readings: [{}, {bond_law: side-brittle}]
     fig6: {n_v: 20, samples: 2, mu_s: [0.0, 1.0]}
-    fig7: {n_v: 20, samples: 4}
-    fig9: {n_v: [15, 25], samples: 3}
+    fig7: {n_v: 20, samples: 3}
+    fig9: {n_v: [15, 25], samples: 2}

@@ -258,6 +258,22 @@ def test_float_integer_or_shadowed_key_fails_before_any_job(wf, overlay, key):
     assert "rule crush" not in out and "Job stats" not in out
 
 
+def test_smoke_chain_runs_a_tiny_readings_study(wf):
+    """The default target includes the readings study: its report names every screened bond law
+    and pole, its table has screen and headline rows with the paper's values, and the summary
+    names the config's reading and the reading closest to each paper number."""
+    text = (wf / "results/readings.md").read_text()
+    for name in ("side-plastic|flat", "side-brittle|vertex", "point|flat|pf0.3|lmgc90_v2e-5"):
+        assert f"| {name}" in text, name
+    t = pd.read_csv(wf / "results/tables/readings.csv")
+    assert set(t.stage) == {"screen", "headline"}
+    assert {"sp_mu0", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"} <= set(t.quantity)
+    assert (t[t.quantity == "m_lam0.8"].paper == 10.0).all()
+    assert (wf / "results/figures/readings.png").stat().st_size > 0
+    summary = (wf / "results/summary.md").read_text()
+    assert "## The reading" in summary and "bond law **side-plastic**" in summary
+
+
 def test_full_config_plans_every_figure(wf):
     rc, out = smk(wf, "-n", "-c2", "--cache", "--config", "unused=1", check=False)  # unknown key -> error
     assert rc != 0 and "unused" in out
@@ -271,7 +287,9 @@ def test_full_config_plans_every_figure(wf):
         assert f"results/figures/{f}.pdf" in out
     assert "results/summary.md" in out and "results/run_cost.md" in out
     assert "workprecision" not in out
-    assert re.search(r"^crush\s+522$", out, re.M)
+    # 522 figure crushes and 522 of the readings study, whose table the summary reads
+    assert "results/tables/readings.csv" in out
+    assert re.search(r"^crush\s+1044$", out, re.M)
 
 
 def test_lint_and_snakefmt():
@@ -288,4 +306,4 @@ def test_slurm_profile_dry_runs(wf):
     pytest.importorskip("snakemake_executor_plugin_slurm")
     smk(wf, "-n", "--workflow-profile", "profiles/slurm", *SMOKE)  # raises unless the dry run succeeds
     _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm")
-    assert re.search(r"^crush\s+522$", out, re.M)
+    assert re.search(r"^crush\s+1044$", out, re.M)

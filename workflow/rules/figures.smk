@@ -28,6 +28,7 @@ rule summary:
     input:
         tables=expand("results/tables/{fig}.csv", fig=["fig6", "fig7", "fig9"]),
         fig6="results/aggregate/fig6.parquet",
+        readings="results/tables/readings.csv",
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/summary.py",
     output:
