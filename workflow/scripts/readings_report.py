@@ -141,6 +141,21 @@ for name, g in table[(table.stage == "headline") & table.verdict.ne("")].groupby
     lines.append(f"- **{name}**: " + "; ".join(f"{r.quantity} {r.verdict}" for r in g.itertuples()))
 lines += ["", "## Screen (one factor at a time from each law's base reading, Fig 6's set)", ""]
 lines += wide("screen", ["sp_mu0", "sp_mu0.3", "sp_mu1", "mu_ratio"])
+# factor effects: each screened variant against its law's base reading, per mu_s
+scr = table[(table.stage == "screen") & table.quantity.str.match(r"sp_mu[0-9.]+$")]
+mus = sorted(scr.quantity.unique(), key=lambda q: float(q[5:]))
+lines += ["", "Factor effects in the screen: σp of each variant over σp of its law's base reading "
+          f"({base['pole']}, platen friction {base['platen_friction']:g}, {base['regime']}), per μs:", "",
+          "| bond law | factor | level | " + " | ".join(f"μs = {q[5:]}" for q in mus) + " |",
+          "|---|---|---|" + "---|" * len(mus)]
+for law, g in scr.groupby("bond_law", sort=False):
+    is_base = (g.pole == base["pole"]) & np.isclose(g.platen_friction, base["platen_friction"]) & (g.regime == base["regime"])
+    ref = g[is_base].set_index("quantity").value
+    for f in ["pole", "platen_friction", "regime"]:
+        for lev, gv in g[~is_base & (g[f].astype(str) != str(base[f]))].groupby(f, sort=False):
+            v = gv.set_index("quantity").value
+            cells = [f"{v[q] / ref[q]:.3g}" if q in v and q in ref and np.isfinite(v[q] / ref[q]) else "–" for q in mus]
+            lines.append(f"| {law} | {f} | {lev} | " + " | ".join(cells) + " |")
 # the fracture definition: runs whose fragments carried the peak again after the split
 lines += ["", "## Failure definition", "",
           "σp is the largest σ_F up to the step at which the disk splits into two fragments of at least",
