@@ -20,7 +20,7 @@ same machine; the sweep count is deterministic, the wall time is not).
 With ``--config`` the crushes use that workflow config's ``crush:`` settings (tolerance, sweep
 cap, max_stress_ratio, ...) and its disk (d, pole, boundary_sides), so a workflow run is
 reproduced bit for bit, and the config's own post-peak cap is the capped setting. E.g. the
-session-10 check of six Fig 6 disks of the paper config (README, Speed):
+check of six Fig 6 disks of the paper config (docs/performance.md, "The post-peak cap"):
 
     python benchmarks/bench_post_peak.py --config config/config.yaml --nv 500 --lam 0.8 \
         --pairs 101:0.7 101:0.8 102:0.8 104:0.8 105:0.5 107:0.9

@@ -3,8 +3,7 @@
 Prints (1) ns per contact-element update and per contact point of the NLGS
 sweep on a real n_v = 1000 disk after 150 load steps (0.3 σc, the linear range,
 where nearly every side takes the closed-sticking fast path: near a peak a
-third of the sides run the exact local solve, and before the local-solve
-hint a sweep cost 1.7-1.9x as much per point there; README, Speed), for the
+third of the sides run the exact local solve; docs/performance.md, "The kernel"), for the
 interleaved order with the element arrays packed in it (production), the same
 order unpacked, and the body-sorted order, measured in the same run; (2) the
 wall time of a default n_v = 500 crush.
@@ -73,7 +72,7 @@ def time_sweeps(sim, order, sweeps, repeats=15, packed=False):
 def kernel_ns(nv, sweeps):
     """ns per element update and per contact point of the NLGS sweep on a loaded n_v disk:
     the production layout (element arrays packed in the interleaved order), the same order
-    unpacked (the layout before session 7), and the body-sorted order."""
+    unpacked, and the body-sorted order."""
     sim = loaded_sim(nv)
     ne = sim.ne
     npoints = int(sim.npts[:ne].sum())
