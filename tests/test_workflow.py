@@ -272,6 +272,8 @@ def test_smoke_chain_runs_a_tiny_readings_study(wf):
     assert (wf / "results/figures/readings.png").stat().st_size > 0
     summary = (wf / "results/summary.md").read_text()
     assert "## The reading" in summary and "bond law **side-plastic**" in summary
+    # what the Fig 6 mean is over is said as computed (it leaves the censored disks out)
+    assert "never dropped" not in summary and "Fig 6 means are over the disks that failed only" in summary
 
 
 def test_full_config_plans_every_figure(wf):

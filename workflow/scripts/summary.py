@@ -70,8 +70,9 @@ cfg = agg6.iloc[0]
 lines = [
     "# Summary: ours vs Nguyen et al. (2015)",
     "",
-    f"Intervals are {ci:.0%}. sigma_p is the peak of F/d. Runs that did not fail (status no_failure, "
-    f"the disk held up to the max stress) are treated as right-censored, never dropped. "
+    f"Intervals are {ci:.0%}. sigma_p is the peak of F/d up to fracture. Runs that did not fail (status "
+    f"no_failure: the disk held up to the max stress) are right-censored: the Weibull fits take them as "
+    f"censored; the Fig 6 means are over the disks that failed only, and the note counts the others. "
     f"Fig 6 run settings: load_step {cfg.p_load_step:g}, tol {cfg.p_tol:g}, max_stress_ratio {cfg.p_max_stress_ratio:g}, "
     f"loading {cfg.p_loading}, platen friction {cfg.p_platen_friction:g}.",
     "",
