@@ -117,7 +117,7 @@ def wide(stage, quantities):
     out = ["| reading | " + " | ".join(quantities) + " |", "|---" * (len(quantities) + 1) + "|"]
     paper = ["paper"] + [f"{PAPER[q]:.3g}" if q in PAPER else "–" for q in quantities]
     out.append("| " + " | ".join(paper) + " |")
-    for name, g in t.groupby("reading", sort=False):
+    for name, g in t.groupby("reading", sort=True):  # by name: a law's readings together
         g = g.set_index("quantity")
         out.append(f"| {name} | " + " | ".join(cell(g.loc[q], q) if q in g.index else "–" for q in quantities) + " |")
     return out
