@@ -139,7 +139,7 @@ readings:
       - {bond_law: point}
     # one seed base for the three sets, so their common disks are one crush
     fig6: {n_v: 200, lam: 0.8, seed: 1, samples: 9, mu_s: [0.0, 0.3, 1.0]}
-    fig7: {n_v: 200, lam: [0.0, 0.8], seed: 1, samples: 30, mu_s: 0.3}
+    fig7: {n_v: 200, lam: [0.0, 0.8], seed: 1, samples: 20, mu_s: 0.3}
     fig9: {n_v: [50, 100, 200, 500], lam: 0.8, seed: 1, samples: 8, mu_s: 0.3}
 
 # ---------------------------------------------------------------------------------------------
