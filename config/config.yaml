@@ -15,6 +15,17 @@ boundary_sides: null
 crush:
   sigma_c: 1.0e+7          # Pa: the paper's 10 MPa
   mu_s: 0.3                # the paper's value for Figs 5, 7, 9
+  # The reading of the bond law (bcm.simulation, "Bond laws"). `point` is the paper's code
+  # (LMGC90's IQS_MOHR_DS_CLB: each of a side's two points its own cohesive Coulomb contact) and
+  # its Sec. II ("can lose its cohesion for normal force f_n = -sigma_c L/2 reached at any of the
+  # two contact points"); and of the three laws under the converged spring loading it is the one
+  # whose numbers agree with the paper where the laws differ most (results/readings.md): the
+  # mu_s dependence of Fig 6 (x3.5 from mu_s 0 to 1; paper x3; side-plastic x26, side-brittle
+  # x2.4), the Weibull m at lambda = 0.8 and the size exponent b. Against it: its sigma_p is
+  # 0.28-0.33x the paper's, and Sec. V's picture of critical contacts that "will generally not
+  # open unless collectively with other contacts" is side-plastic's. side-plastic is the engine's
+  # default (CrushParams); the other laws are this key away.
+  bond_law: point
   platen_friction: 0.3     # not given by the paper; equal to mu_s so the platen neither locks nor slips first
   density: 2500.0          # kg/m^3, not given; a ceramic/mineral value. Quasi-static: sigma_p does not depend on it
   loading: spring          # determinate peak (pitfalls §1); the paper's imposed velocity is solver-dependent
@@ -132,11 +143,16 @@ readings:
   crush: {}      # overrides of the crush block for every crush of the study
   screen: {n_v: 200, lam: 0.8, seed: 1, samples: 4, mu_s: [0.0, 0.3, 1.0]}
   headline:
-    # factor levels over `base`, one reading each
+    # factor levels over `base`, one reading each: the three laws under the converged spring
+    # loading, and the two laws whose Fig 6 screen in the paper's solver regime at the smallest
+    # platen step came closest to the paper's Fig 6 (results/readings.md), to test that regime on
+    # Figs 7 and 9; its sigma_p moves with the platen step, which the paper does not give
     readings:
       - {}
       - {bond_law: side-brittle}
       - {bond_law: point}
+      - {regime: lmgc90_v2e-8}
+      - {bond_law: point, regime: lmgc90_v2e-8}
     # one seed base for the three sets, so their common disks are one crush
     fig6: {n_v: 200, lam: 0.8, seed: 1, samples: 9, mu_s: [0.0, 0.3, 1.0]}
     fig7: {n_v: 200, lam: [0.0, 0.8], seed: 1, samples: 20, mu_s: 0.3}

@@ -261,7 +261,8 @@ def test_float_integer_or_shadowed_key_fails_before_any_job(wf, overlay, key):
 def test_smoke_chain_runs_a_tiny_readings_study(wf):
     """The default target includes the readings study: its report names every screened bond law
     and pole, its table has screen and headline rows with the paper's values, and the summary
-    names the config's reading and the reading closest to each paper number."""
+    names the config's reading (config.yaml's bond law, point) and the reading closest to each
+    paper number."""
     text = (wf / "results/readings.md").read_text()
     for name in ("side-plastic|flat", "side-brittle|vertex", "point|flat|pf0.3|lmgc90_v2e-5"):
         assert f"| {name}" in text, name
@@ -271,7 +272,7 @@ def test_smoke_chain_runs_a_tiny_readings_study(wf):
     assert (t[t.quantity == "m_lam0.8"].paper == 10.0).all()
     assert (wf / "results/figures/readings.png").stat().st_size > 0
     summary = (wf / "results/summary.md").read_text()
-    assert "## The reading" in summary and "bond law **side-plastic**" in summary
+    assert "## The reading" in summary and "bond law **point**" in summary
     # what the Fig 6 mean is over is said as computed (it leaves the censored disks out)
     assert "never dropped" not in summary and "Fig 6 means are over the disks that failed only" in summary
 

@@ -163,11 +163,12 @@ lines += ["", "## Failure definition", "",
           "is the same number; where the jammed fragments carry the peak load again, the running maximum",
           "would measure the rubble instead. Runs of each law:", "",
           "| bond law | runs | fractured | fragments carried σp again | never fractured |", "|---|---|---|---|---|"]
-for law, g in df.groupby("r_bond_law"):
+runs = df.drop_duplicates("run")  # a crush shared by two sets (or by the screen and a headline set) once
+for law, g in runs.groupby("r_bond_law"):
     lines.append(f"| {law} | {len(g)} | {int(g.fractured.sum())} | {int(g.rubble_carried_peak.sum())} | "
                  f"{int((~g.fractured).sum())} |")
-hours = df.groupby("r_bond_law").wall_time.sum() / 3600
-lines += ["", f"{len(df)} crushes; crush-loop time per bond law (h, one core): "
+hours = runs.groupby("r_bond_law").wall_time.sum() / 3600
+lines += ["", f"{len(runs)} crushes; crush-loop time per bond law (h, one core): "
           + ", ".join(f"{k} {v:.2f}" for k, v in hours.items()) + ".", ""]
 with open(snakemake.output.report, "w") as f:  # noqa: F821
     f.write("\n".join(lines) + "\n")
