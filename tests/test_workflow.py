@@ -22,6 +22,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 FIGS = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
 SMOKE = ["--configfile", "config/smoke.yaml"]
+SMOKE_CRUSHES = 39 + 56  # the smoke config's figure crushes and its tiny readings study
 FROM_CACHE = "will be obtained from global between-workflow cache"
 
 pytestmark = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
@@ -101,7 +102,7 @@ def test_crushes_are_prioritised_by_their_estimated_cost(wf):
     jobs = job_priorities(out)
     tess = [p for r, _, p in jobs if r == "tessellate"]
     crush = [(re.search(r"tess=(\S+), cp=mu([\d.]+)_", w).groups(), p) for r, w, p in jobs if r == "crush"]
-    assert len(crush) == 39 and tess and min(tess) > max(p for _, p in crush)
+    assert len(crush) == SMOKE_CRUSHES and tess and min(tess) > max(p for _, p in crush)
     # the same disk: cost rises with mu_s above 0.4 (Fig 6, progressive damage), never falls
     by_tess = {}
     for (t, mu), p in crush:
@@ -169,7 +170,7 @@ def test_cache_hits_for_all_simulations_after_deleting_results(wf):
     try:
         counts, out = plan(wf)
         n_sim = counts["crush"] + counts["tessellate"]
-        assert counts["crush"] == 39 and n_sim > 39
+        assert counts["crush"] == SMOKE_CRUSHES and n_sim > SMOKE_CRUSHES
         assert out.count(FROM_CACHE) == n_sim
         assert "will be written to global between-workflow cache" not in out
     finally:
@@ -208,7 +209,7 @@ def test_editing_a_figure_script_reruns_no_simulation(wf):
 def test_editing_the_engine_reruns_the_simulations_and_reverting_reuses_them(wf):
     with edited(wf / "bcm/solver.py"):
         counts, out = plan(wf)
-        assert counts.get("crush") == 39  # every simulation ...
+        assert counts.get("crush") == SMOKE_CRUSHES  # every simulation ...
         assert "tessellate" not in counts  # ... but not the tessellations (solver.py is not theirs)
         assert FROM_CACHE not in out  # new cache keys
     assert "Nothing to be done" in plan(wf)[1]
@@ -290,9 +291,9 @@ def test_full_config_plans_every_figure(wf):
         assert f"results/figures/{f}.pdf" in out
     assert "results/summary.md" in out and "results/run_cost.md" in out
     assert "workprecision" not in out
-    # 522 figure crushes and 522 of the readings study, whose table the summary reads
+    # 522 figure crushes and 602 of the readings study, whose table the summary reads
     assert "results/tables/readings.csv" in out
-    assert re.search(r"^crush\s+1044$", out, re.M)
+    assert re.search(r"^crush\s+1124$", out, re.M)
 
 
 def test_lint_and_snakefmt():
@@ -309,4 +310,4 @@ def test_slurm_profile_dry_runs(wf):
     pytest.importorskip("snakemake_executor_plugin_slurm")
     smk(wf, "-n", "--workflow-profile", "profiles/slurm", *SMOKE)  # raises unless the dry run succeeds
     _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm")
-    assert re.search(r"^crush\s+1044$", out, re.M)
+    assert re.search(r"^crush\s+1124$", out, re.M)
