@@ -283,7 +283,7 @@ accuracy:
 # Speed report (`snakemake -c2 benchmarks` -> results/benchmarks.md, results/tables/benchmarks_cost.csv,
 # results/figures/cost_vs_nv.{png,pdf}); one crush per n_v (lambda = 0.8, mu_s = 0.3, seed 1).
 benchmarks:
-  nv: [50, 100, 200, 500, 1000, 2000, 4000]   # one crush per n_v; 4000 is the slowest (953 s in session 7)
+  nv: [50, 100, 200, 500, 1000, 2000, 4000]   # one crush per n_v; 4000 is the slowest (764.5 s, docs/performance.md)
   lam: [0.8, 0.0]          # the benchmark disk's lambda first (baseline, reference); lambda = 0 costs more
   other_lam_max_nv: 1000   # largest n_v at the later lambdas (Fig 7's n_v)
   baseline_max_nv: 1000    # plain NLGS is run up to this n_v (it is the slow part)

@@ -85,7 +85,7 @@ def test_chain_writes_every_figure_and_table(wf):
     # and the steps at the sweep cap or within 1 % of the peak are a part of it
     assert ((cost.at_sweep_cap_share >= 0) & (cost.at_sweep_cap_share <= 1 + 1e-6)).all()
     assert ((cost.within_1pct_of_peak_share > 0) & (cost.within_1pct_of_peak_share <= 1 + 1e-6)).all()
-    # the smoke wall time (issue 3: < 5 min on 2 cores) is reported, not asserted: a timing is a
+    # the smoke wall time (goal: < 5 min on 2 cores) is reported, not asserted: a timing is a
     # benchmark's job, and a loaded CI machine is not this one
     print(f"smoke chain: {(wf / 'smoke_wall_time.txt').read_text().strip()} s")
 

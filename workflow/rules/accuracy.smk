@@ -1,4 +1,4 @@
-# Accuracy instruments (issue 4): work-precision report and stability matrix.
+# Accuracy instruments: work-precision report and stability matrix.
 #   snakemake -c2 workprecision
 #   snakemake -c2 stability
 # Parameters: config["accuracy"] (config/config.yaml, validated by the schema). Every determinant
