@@ -65,7 +65,7 @@ import pandas as pd
 
 from . import __version__
 from .scenes import BOND_LAWS, Control, InputError, Material, Scene, SolverSettings, Wall, _finite_number, _require
-from .simulation import Simulation
+from .simulation import Simulation, critical_flags
 
 
 @dataclass
@@ -239,8 +239,10 @@ def _snapshot(sim: Simulation, label: str, step: int):
     fn1 = sim.r[:ne, 0] / h
     fn2 = np.where(sim.npts[:ne] == 2, sim.r[:ne, 1] / h, 0.0)
     ft = sim.r[:ne, 2] / h
-    crit_n = (bond >= 0) & ((fn1 + fc <= 1e-6 * fc) | (fn2 + fc <= 1e-6 * fc))
-    crit_t = (bond >= 0) & (np.abs(ft) >= sim.mu[:ne] * (fn1 + fn2 + 2 * fc) * (1 - 1e-6))
+    # the breaking rules' own tests (on the impulses), so the figures show the sides they see
+    crit_n = np.empty(ne, dtype=np.bool_)
+    crit_t = np.empty(ne, dtype=np.bool_)
+    critical_flags(ne, sim.npts, sim.r, sim.coh, sim.mu, crit_n, crit_t)
     return pd.DataFrame(
         dict(
             snapshot=label, step=step, kind=kind, cell_a=np.where(nw, -1, a), cell_b=b,

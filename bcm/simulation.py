@@ -113,6 +113,26 @@ def at_shear_limit(rt, lim):
 
 
 @njit(cache=True)
+def normal_budget(r, e, npts, c):
+    """The element's normal impulse plus its cohesion, npts (r_n + c) summed: what μs
+    multiplies in its shear bound."""
+    return r[e, 0] + c if npts[e] == 1 else r[e, 0] + r[e, 1] + 2.0 * c
+
+
+@njit(cache=True)
+def critical_flags(ne, npts, r, coh, mu, out_tension, out_shear):
+    """Per element, whether a cohesive point sits at the tensile threshold and whether the
+    tangential impulse sits on the shear bound: the tests the breaking rules apply."""
+    for e in range(ne):
+        c = coh[e]
+        t = False
+        for p in range(npts[e]):
+            t = t or at_tension_limit(r[e, p], c)
+        out_tension[e] = t
+        out_shear[e] = c > 0.0 and at_shear_limit(r[e, 2], mu[e] * normal_budget(r, e, npts, c))
+
+
+@njit(cache=True)
 def gap_terms(ne, npts, gap, coh, gap_tol, h, theta, gv):
     """Velocity allowance max(g - gap_tol, 0)/(θ h) of each normal row.
 
@@ -154,8 +174,7 @@ def detect_breaks(ne, ea, eb, npts, J, r, coh, mu, bond_of, vel, vbreak, law, ou
         for p in range(npts[e]):
             if at_tension_limit(r[e, p], c) and (law != LAW_PLASTIC or _rel_vel(J, e, p, vel, a, b) > vbreak):
                 mode = 1
-        nn = r[e, 0] + c if npts[e] == 1 else r[e, 0] + r[e, 1] + 2.0 * c
-        if mode == 0 and at_shear_limit(r[e, 2], mu[e] * nn):
+        if mode == 0 and at_shear_limit(r[e, 2], mu[e] * normal_budget(r, e, npts, c)):
             # side-brittle: reaching the side's bound breaks it, except at mu = 0, where the bound
             # is zero and always reached. Elsewhere the point must slide: the plastic law's rule,
             # and the point law's, whose two points of a side have the same tangential row, so
