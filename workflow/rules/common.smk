@@ -236,9 +236,8 @@ def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
 
 READING_FACTORS = ("bond_law", "pole", "platen_friction", "regime")
 READINGS = {}  # reading name -> {factor: level}
-FIG_RUNS["readings"] = (
-    []
-)  # one row per crush of the readings study (labels: reading, stage, set, ...)
+# one row per crush of the readings study (labels: reading, stage, set, ...)
+FIG_RUNS["readings"] = []
 
 
 def reading_name(r):
