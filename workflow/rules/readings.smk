@@ -9,8 +9,18 @@ rule readings_report:
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/readings_report.py",
     output:
-        report="results/readings.md",
-        table="results/tables/readings.csv",
+        report=report(
+            "results/readings.md",
+            caption="../report/readings.rst",
+            category="Readings study",
+            labels={"file": "report (Markdown)"},
+        ),
+        table=report(
+            "results/tables/readings.csv",
+            caption="../report/readings.rst",
+            category="Readings study",
+            labels={"file": "table (CSV)"},
+        ),
     log:
         "results/logs/readings_report.log",
     conda:
@@ -28,8 +38,18 @@ rule fig_readings:
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/fig_readings.py",
     output:
-        png="results/figures/readings.png",
-        pdf="results/figures/readings.pdf",
+        png=report(
+            "results/figures/readings.png",
+            caption="../report/fig_readings.rst",
+            category="Readings study",
+            labels={"file": "figure (PNG)"},
+        ),
+        pdf=report(
+            "results/figures/readings.pdf",
+            caption="../report/fig_readings.rst",
+            category="Readings study",
+            labels={"file": "figure (PDF)"},
+        ),
     log:
         "results/logs/figures/readings.log",
     conda:
