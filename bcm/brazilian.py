@@ -74,7 +74,7 @@ class CrushParams:
 
     sigma_c: float = 1e7  # Pa, tensile strength of a side
     mu_s: float = 0.3  # friction of bonded and broken sides
-    bond_law: str = "side-plastic"  # "side-plastic" | "side-brittle" | "point" (bcm.simulation)
+    bond_law: str = "side-plastic"  # one of scenes.BOND_LAWS (bcm.simulation, "Bond laws")
     platen_friction: float = 0.3  # platen–cell friction (not given by the paper)
     density: float = 2500.0  # kg/m³ of the cells
     loading: str = "spring"  # "spring" | "velocity"

@@ -106,7 +106,8 @@ class Wall:
     mass: float | None = None
 
 
-BOND_LAWS = ("side-plastic", "side-brittle", "point")
+BOND_LAWS = ("side-plastic", "side-brittle", "point", "point-plastic")
+POINT_LAWS = ("point", "point-plastic")  # a side is two one-point bond units
 
 
 @dataclass
@@ -383,7 +384,7 @@ class Scene:
         lb = np.stack([p0 - pos[bond_b], p1 - pos[bond_b]], axis=1) if nbond else np.zeros((0, 2, 2))
         n_sides = nbond
         side_a, side_b = bond_a, bond_b
-        if self.material.bond_law == "point":
+        if self.material.bond_law in POINT_LAWS:
             # one bond unit per end point of a side (unit 2 i + p is point p of side i), each
             # with the side's normal and f_c = σc L / 2; both of a unit's slots hold its point
             bond_a, bond_b = np.repeat(bond_a, 2), np.repeat(bond_b, 2)

@@ -47,6 +47,12 @@ breaking rules and the network snapshots share).
   sticking side's tangential force is split between them is indeterminate. A broken point stays in the solve as a frictional unilateral point while
   its side's other point holds; once both have broken, the cells meet through
   ordinary detected contacts.
+* ``point-plastic``: the point law's units and cones, with the plastic rule for
+  tension: a point at the tensile threshold keeps its cohesion, and holds its
+  threshold force, until it opens faster than ``break_velocity`` (as a
+  ``side-plastic`` side does). Under the rigid cells of the model the laws that
+  break at the threshold (``side-brittle``, ``point``) give a σp that falls as the
+  load step is refined (docs/model.md, "Bond laws and the load step").
 
 A side whose cohesion is gone interacts from the next step on through ordinary
 detected contacts (unilateral, Coulomb friction μs).
@@ -154,8 +160,9 @@ def apply_all(ne, ea, eb, J, r, vel, inv_m):
         apply_impulse(J, e, ea[e], eb[e], r[e, 0], r[e, 1], r[e, 2], vel, inv_m)
 
 
-LAW_PLASTIC, LAW_BRITTLE, LAW_POINT = 0, 1, 2
-LAW_CODES = {"side-plastic": LAW_PLASTIC, "side-brittle": LAW_BRITTLE, "point": LAW_POINT}
+LAW_PLASTIC, LAW_BRITTLE, LAW_POINT, LAW_POINT_PLASTIC = 0, 1, 2, 3
+LAW_CODES = {"side-plastic": LAW_PLASTIC, "side-brittle": LAW_BRITTLE, "point": LAW_POINT,
+             "point-plastic": LAW_POINT_PLASTIC}
 
 
 @njit(cache=True)
@@ -172,7 +179,8 @@ def detect_breaks(ne, ea, eb, npts, J, r, coh, mu, bond_of, vel, vbreak, law, ou
         b = eb[e]
         mode = 0
         for p in range(npts[e]):
-            if at_tension_limit(r[e, p], c) and (law != LAW_PLASTIC or _rel_vel(J, e, p, vel, a, b) > vbreak):
+            holds = law == LAW_PLASTIC or law == LAW_POINT_PLASTIC  # a critical point holds until it opens
+            if at_tension_limit(r[e, p], c) and (not holds or _rel_vel(J, e, p, vel, a, b) > vbreak):
                 mode = 1
         if mode == 0 and at_shear_limit(r[e, 2], mu[e] * normal_budget(r, e, npts, c)):
             # side-brittle: reaching the side's bound breaks it, except at mu = 0, where the bound
@@ -225,7 +233,8 @@ class Simulation:
         self.law_code = LAW_CODES[self.bond_law]
         # sides that hold cohesion at one point at least: the bond units themselves under a
         # side law (the same array), the pairs of point units under the point law
-        self.side_intact = self.bond_intact if self.law_code != LAW_POINT else np.ones(self.n_sides, dtype=np.bool_)
+        self.point_units = self.law_code in (LAW_POINT, LAW_POINT_PLASTIC)
+        self.side_intact = np.ones(self.n_sides, dtype=np.bool_) if self.point_units else self.bond_intact
         self.bond_break_step = np.full(self.n_bonds, -1, dtype=np.int64)
         self.bond_break_mode = np.zeros(self.n_bonds, dtype=np.int64)
         self.prev_key = np.empty(0, dtype=np.int64)
@@ -407,7 +416,7 @@ class Simulation:
         if nbrk:
             idx = out_b[:nbrk]
             self.bond_intact[idx] = False
-            if self.law_code == LAW_POINT:
+            if self.point_units:
                 self.side_intact[:] = self.bond_intact.reshape(-1, 2).any(axis=1)
             self.bond_break_step[idx] = self.step_index
             self.bond_break_mode[idx] = out_m[:nbrk]
@@ -449,7 +458,7 @@ class Simulation:
         """One row per bond unit (a side; under the point law an end point of a side): its side,
         point (-1: the whole side), bodies, side length, intact, break step and mode ("",
         "tension", "shear")."""
-        point = np.tile([0, 1], self.n_sides) if self.law_code == LAW_POINT else np.full(self.n_bonds, -1)
+        point = np.tile([0, 1], self.n_sides) if self.point_units else np.full(self.n_bonds, -1)
         return pd.DataFrame(
             dict(bond=np.arange(self.n_bonds), side=self.bond_side, point=point, body_a=self.bond_a, body_b=self.bond_b,
                  length=self.bond_length,

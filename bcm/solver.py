@@ -239,9 +239,18 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, relax, measur
             ut = J[e, 2, 0] * dx + J[e, 2, 1] * dy + J[e, 2, 3] * vbw - J[e, 2, 2] * vaw
             r0 = r[e, 0]
             r2 = r[e, 2]
-            qn = un - W[e, 0, 0] * r0 - W[e, 0, 2] * r2 + gv[e, 0]
-            qt = ut - W[e, 2, 0] * r0 - W[e, 2, 2] * r2
-            n0, n2 = local_point(qn, qt, W[e, 0, 0], W[e, 0, 2], W[e, 2, 2], coh[e], mu[e])
+            # fast path, as for a side: the point stays closed and sticking, r = r - W⁻¹ ũ
+            # with the packed 2×2 inverse (no division, W not read)
+            ok = False
+            if Wi[e, 6] > 0.0:
+                u0 = un + gv[e, 0]
+                n0 = r0 - (Wi[e, 0] * u0 + Wi[e, 1] * ut)
+                n2 = r2 - (Wi[e, 1] * u0 + Wi[e, 2] * ut)
+                ok = n0 + coh[e] > 0.0 and abs(n2) < mu[e] * (n0 + coh[e])
+            if not ok:
+                qn = un - W[e, 0, 0] * r0 - W[e, 0, 2] * r2 + gv[e, 0]
+                qt = ut - W[e, 2, 0] * r0 - W[e, 2, 2] * r2
+                n0, n2 = local_point(qn, qt, W[e, 0, 0], W[e, 0, 2], W[e, 2, 2], coh[e], mu[e])
             if relax != 1.0:
                 n0 = max(r0 + relax * (n0 - r0), -coh[e])
                 lim = mu[e] * (n0 + coh[e])
@@ -252,8 +261,13 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, relax, measur
             r[e, 0] = n0
             r[e, 2] = n2
             if measure:
-                dv2 += (W[e, 0, 0] * d0) ** 2 + (W[e, 2, 2] * d2) ** 2
-                wr2 += (W[e, 0, 0] * n0) ** 2 + (W[e, 2, 2] * n2) ** 2
+                dv2 += (Wi[e, 7] * d0) ** 2 + (Wi[e, 9] * d2) ** 2
+                wr2 += (Wi[e, 7] * n0) ** 2 + (Wi[e, 9] * n2) ** 2
+            # the velocity change of (d0, 0, d2): row 1 of J is not read
+            fx = J[e, 0, 0] * d0 + J[e, 2, 0] * d2
+            fy = J[e, 0, 1] * d0 + J[e, 2, 1] * d2
+            ma = J[e, 0, 2] * d0 + J[e, 2, 2] * d2
+            mb = J[e, 0, 3] * d0 + J[e, 2, 3] * d2
         else:
             r0 = r[e, 0]
             r1 = r[e, 1]
@@ -300,11 +314,11 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, relax, measur
                 g2 = Wi[e, 9]
                 dv2 += (g0 * d0) ** 2 + (g1 * d1) ** 2 + (g2 * d2) ** 2
                 wr2 += (g0 * n0) ** 2 + (g1 * n1) ** 2 + (g2 * n2) ** 2
-        # the impulse increment's velocity change (apply_impulse, on the loaded velocities)
-        fx = J[e, 0, 0] * d0 + J[e, 1, 0] * d1 + J[e, 2, 0] * d2
-        fy = J[e, 0, 1] * d0 + J[e, 1, 1] * d1 + J[e, 2, 1] * d2
-        ma = J[e, 0, 2] * d0 + J[e, 1, 2] * d1 + J[e, 2, 2] * d2
-        mb = J[e, 0, 3] * d0 + J[e, 1, 3] * d1 + J[e, 2, 3] * d2
+            # the impulse increment's velocity change (apply_impulse, on the loaded velocities)
+            fx = J[e, 0, 0] * d0 + J[e, 1, 0] * d1 + J[e, 2, 0] * d2
+            fy = J[e, 0, 1] * d0 + J[e, 1, 1] * d1 + J[e, 2, 1] * d2
+            ma = J[e, 0, 2] * d0 + J[e, 1, 2] * d1 + J[e, 2, 2] * d2
+            mb = J[e, 0, 3] * d0 + J[e, 1, 3] * d1 + J[e, 2, 3] * d2
         bod[a, 0] = vax - bod[a, 3] * fx
         bod[a, 1] = vay - bod[a, 4] * fy
         bod[a, 2] = vaw - bod[a, 5] * ma
@@ -488,13 +502,28 @@ def interleaved_order(ne, ea, eb, nb, order):
 @njit(cache=True)
 def side_inverse(ne, npts, W, Wi):
     """Packed symmetric inverse of each two-point W and its diagonal:
-    (i00, i01, i02, i11, i12, i22, ok, w00, w11, w22).
+    (i00, i01, i02, i11, i12, i22, ok, w00, w11, w22); for a one-point element
+    the inverse of its 2×2 (normal, tangential) block, (i_nn, i_nt, i_tt, -, -, -, ok,
+    w_nn, 0, w_tt).
 
     ok = 1 when W is well conditioned enough for the closed-and-sticking fast
     path; otherwise the exact case enumeration is always used.
     """
     for e in range(ne):
         Wi[e, 6] = 0.0
+        if npts[e] == 1:
+            # one-point element: rows 0 (normal) and 2 (tangential) of W
+            wnn, wnt, wtt = W[e, 0, 0], W[e, 0, 2], W[e, 2, 2]
+            Wi[e, 7] = wnn
+            Wi[e, 8] = 0.0
+            Wi[e, 9] = wtt
+            det = wnn * wtt - wnt * wnt
+            if det > 1e-12 * wnn * wtt:
+                Wi[e, 0] = wtt / det
+                Wi[e, 1] = -wnt / det
+                Wi[e, 2] = wnn / det
+                Wi[e, 6] = 1.0
+            continue
         if npts[e] != 2:
             continue
         a00, a01, a02 = W[e, 0, 0], W[e, 0, 1], W[e, 0, 2]

@@ -3,10 +3,12 @@
 Loads ``bcm/solver.py`` as it is at ``--base`` (default HEAD) next to the working tree's,
 runs both ``nlgs`` on the same packed state of a loaded disk (the production layout, as in
 ``bench_sweep.py``), checks that both give bit-identical impulses and velocities, and
-prints ns per contact point for each and their ratio. The two kernels alternate run by run,
+prints ns per contact point for each and their ratio; where they differ, the largest impulse
+difference relative to the largest impulse. The two kernels alternate run by run,
 so a busy machine slows both alike; best and median of ``--repeats`` runs are shown.
 
     python benchmarks/bench_kernel_ab.py [--base REV] [--nv 1000] [--sweeps 2000] [--repeats 40] [--accel]
+        [--bond-law side-plastic]
 """
 
 import argparse
@@ -25,6 +27,7 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, HERE)
 from bench_sweep import loaded_sim, packed_arrays  # noqa: E402
 
+from bcm.scenes import BOND_LAWS  # noqa: E402
 from bcm.solver import interleaved_order  # noqa: E402
 from bcm.solver import nlgs as nlgs_tree  # noqa: E402
 
@@ -62,12 +65,14 @@ def main(argv=None):
     ap.add_argument("--sweeps", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=40)
     ap.add_argument("--accel", action="store_true", help="with the NNCG extrapolation (the default solver)")
+    ap.add_argument("--bond-law", default="side-plastic", choices=BOND_LAWS,
+                    help="the disk's bond law (point laws: every bond element is a one-point unit)")
     args = ap.parse_args(argv)
     for name, low in (("nv", 20), ("sweeps", 1), ("repeats", 1)):
         if getattr(args, name) < low:
             ap.error(f"--{name} must be >= {low}, got {getattr(args, name)}")
     base = solver_at(args.base)
-    sim = loaded_sim(args.nv)
+    sim = loaded_sim(args.nv, bond_law=args.bond_law)
     ne, s = sim.ne, sim.s
     order = np.empty(ne, dtype=np.int64)
     interleaved_order(ne, sim.ea, sim.eb, sim.nb, order)
@@ -96,14 +101,16 @@ def main(argv=None):
     _, rb, vb, ob = run_base(60)
     _, rt, vt, ot = run_tree(60)
     same = np.array_equal(rb, rt) and np.array_equal(vb, vt) and ob == ot
+    rel = float(np.max(np.abs(rb - rt)) / max(np.max(np.abs(rb)), 1e-300))
     tb, tt = [], []
     for _ in range(args.repeats):
         tb.append(run_base(args.sweeps)[0])
         tt.append(run_tree(args.sweeps)[0])
     per = lambda t: t * 1e9 / (args.sweeps * npoints)  # noqa: E731
-    print(f"n_v = {args.nv}: {ne} elements, {npoints} contact points; {args.sweeps} sweeps "
+    print(f"n_v = {args.nv}, {args.bond_law}: {ne} elements, {npoints} contact points; {args.sweeps} sweeps "
           f"({'NNCG' if accel else 'plain NLGS'}), {args.repeats} runs each, alternating")
-    print(f"  bit-identical impulses and velocities after 60 sweeps: {same}")
+    print(f"  bit-identical impulses and velocities after 60 sweeps: {same}"
+          + ("" if same else f" (largest impulse difference {rel:.1e} of the largest impulse)"))
     print(f"  {args.base:>12} (order {how_base}): best {per(min(tb)):.2f}, median {per(np.median(tb)):.2f} ns per contact point")
     print(f"  {'this tree':>12} (order {how_tree}): best {per(min(tt)):.2f}, median {per(np.median(tt)):.2f} ns per contact point")
     print(f"  speed-up of this tree: {min(tb) / min(tt):.3f} (best), {np.median(tb) / np.median(tt):.3f} (median)")

@@ -25,9 +25,9 @@ from bcm.solver import interleaved_order, nlgs  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 
-def loaded_sim(nv, seed=1, steps=150):
+def loaded_sim(nv, seed=1, steps=150, bond_law="side-plastic"):
     tess = generate(0.01, n_v=nv, lam=0.8, seed=seed)
-    scene, _ = build(tess, CrushParams(mu_s=0.3, load_step=2e-3))
+    scene, _ = build(tess, CrushParams(mu_s=0.3, load_step=2e-3, bond_law=bond_law))
     sim = scene.compile()
     for _ in range(steps):
         sim.step()

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import re
+
 import pytest
 import yaml
 
@@ -98,9 +100,10 @@ def test_post_peak_bench_with_a_config_reproduces_the_workflows_crush(paper, tmp
     bench_post_peak.main(["--config", str(tmp_path / "c.yaml"), "--nv", "30", "--lam", "0.8",
                           "--pairs", "1:0.3", "--csv", str(out)])
     rows = pd.read_csv(out).set_index("setting")
-    assert list(rows.index) == ["uncapped", "break:0.02"]
+    label = f"{cfg['crush']['post_peak_start']}:0.02"  # the config's own cap
+    assert list(rows.index) == ["uncapped", label]
     tess = generate(cfg["d"], n_v=30, lam=0.8, seed=1, pole=cfg["pole"], boundary_sides=cfg["boundary_sides"])
-    for setting, cap in (("uncapped", None), ("break:0.02", 50)):
+    for setting, cap in (("uncapped", None), (label, 50)):
         kw = {**bench_crush.production_settings(cfg), "mu_s": 0.3, "post_peak_sweeps": cap}
         s = crush(tess, CrushParams(**kw)).summary
         assert (s["sigma_p_over_sigma_c"], s["total_sweeps"]) == tuple(rows.loc[setting, ["sigma_p_over_sigma_c", "total_sweeps"]])
@@ -111,23 +114,27 @@ def test_post_peak_bench_with_a_config_reproduces_the_workflows_crush(paper, tmp
     assert err.value.code == 2 and "--pairs" in capsys.readouterr().err
 
 
-KERNEL_BEFORE_PACKED_BODIES = "c60178e"  # the last commit whose sweep kept vel and inv_m apart
+KERNEL_BEFORE_ONE_POINT_FAST_PATH = "e4645c2"  # the last commit whose one-point units always ran local_point
 
 
-def test_kernel_ab_bench_finds_the_packed_body_kernel_bit_identical_to_the_one_it_replaced(capsys):
-    # The kernel of this tree against the kernel before the (nb, 8) body array: the same updates on
-    # the same numbers, so impulses and velocities must agree bit for bit (exit 0 says they do).
+def test_kernel_ab_bench_finds_the_one_point_fast_path_equal_to_round_off(capsys):
+    # The kernel of this tree against the kernel before one-point units got the closed-sticking fast
+    # path (r - W⁻¹ ũ with a packed 2×2 inverse): another evaluation of the same local solution, so
+    # after 60 sweeps on a point-law disk (every bond element a one-point unit) the impulses differ
+    # at round-off only; a wrong fast path (another case, another solution) would differ at O(1).
     import subprocess
 
     import bench_kernel_ab
 
-    known = subprocess.run(["git", "-C", str(REPO), "cat-file", "-e", f"{KERNEL_BEFORE_PACKED_BODIES}^{{commit}}"])
+    known = subprocess.run(["git", "-C", str(REPO), "cat-file", "-e", f"{KERNEL_BEFORE_ONE_POINT_FAST_PATH}^{{commit}}"])
     if known.returncode != 0:
         pytest.skip("a clone without that commit (shallow)")
-    assert bench_kernel_ab.main(["--base", KERNEL_BEFORE_PACKED_BODIES, "--nv", "40", "--sweeps", "20", "--repeats", "1"]) == 0
+    assert bench_kernel_ab.main(["--base", KERNEL_BEFORE_ONE_POINT_FAST_PATH, "--nv", "40", "--sweeps", "20",
+                                 "--repeats", "1", "--bond-law", "point"]) == 1
     out = capsys.readouterr().out
-    assert "bit-identical impulses and velocities after 60 sweeps: True" in out
-    assert "(order an index array)" in out and "this tree (order None)" in out
+    m = re.search(r"bit-identical impulses and velocities after 60 sweeps: False \(largest impulse difference ([0-9.e+-]+) ", out)
+    assert m and float(m.group(1)) < 1e-9, out
+    assert "(order None)" in out and "this tree (order None)" in out
     with pytest.raises(SystemExit) as err:
         bench_kernel_ab.main(["--base", "no-such-revision"])
     assert "--base" in str(err.value)

@@ -15,7 +15,7 @@ import pytest
 
 from bcm.brazilian import CrushParams, crush
 from bcm.limit import limit_load
-from bcm.scenes import BOND_LAWS, Control, InputError, Material, Scene
+from bcm.scenes import BOND_LAWS, POINT_LAWS, Control, InputError, Material, Scene
 from bcm.tessellation import generate
 
 from test_analytic import DT, L, SIGMA_C, SQ, VBREAK, settings, step
@@ -37,7 +37,7 @@ def normal_forces(sim):
     """Normal force (N/m) at the side's points 0 and 1, whatever the law's element layout."""
     ne = sim.ne
     bo = sim.bond_of[:ne]
-    if sim.bond_law == "point":
+    if sim.bond_law in POINT_LAWS:
         out = np.full(2, np.nan)
         for e in np.nonzero(bo >= 0)[0]:
             out[bo[e] % 2] = sim.r[e, 0] / sim.s.dt
@@ -83,21 +83,21 @@ def test_pure_tension_breaks_at_sigma_c_L(law):
     n = run_until_break(sim, 10)
     assert n is not None and n <= 5, f"{law}: no break within 10 steps at 1.01 σc L"
     assert np.all(sim.bond_break_mode[~sim.bond_intact] == 1)
-    if law == "point":
+    if law in POINT_LAWS:
         assert not sim.bond_intact.any(), "one point of a symmetric side survived its twin"
 
 
 @pytest.mark.parametrize("law", BOND_LAWS)
 def test_plastic_side_holds_until_it_moves_brittle_laws_break_at_once(law):
     """A heavy block (m = 2.05e4 kg/m) pulled at F = σc L + 1 N/m. Every law puts both points
-    at -f_c in the first step. Brittle and point break there (step 0). The plastic side holds
+    at -f_c in the first step. Brittle and point break there (step 0). The plastic laws hold
     the threshold force while B accelerates at a = (F - σc L)/m and breaks in the first step
     whose end velocity exceeds break_velocity: v after step n is a (n + 1) dt, so at
     n* = floor(vbreak m / ((F - σc L) dt)) = floor(20.5) = 20."""
     m = 2.05e4
     sim = pair((SIGMA_C * L + 1.0, 0.0, 0.0), law, density=m)
     n = run_until_break(sim, 40)
-    if law == "side-plastic":
+    if law in ("side-plastic", "point-plastic"):
         expect = int(np.floor(VBREAK * m / (1.0 * DT)))
         assert n == expect == 20, (n, expect)
     else:
@@ -122,7 +122,7 @@ def test_off_centre_tension(law, e):
     n = run_until_break(sim, 10)
     assert n is not None, f"{law}: intact after 10 steps at 1.01 F*"
     hot = 1 if e > 0 else 0  # the upper point (1, 1) is point 1
-    if law == "point":
+    if law in POINT_LAWS:
         assert list(sim.bond_intact) == [hot == 1, hot == 0], sim.bond_intact
         assert sim.bond_break_mode[hot] == 1
         assert sim.side_intact[0], "the side lost its cohesion with one point still bonded"
@@ -150,11 +150,11 @@ def test_shear_under_preload(law, mu, h, regime):
     broken = ~sim.bond_intact
     if regime == "sliding":
         assert np.all(sim.bond_break_mode[broken] == 2)
-        if law == "point":
+        if law in POINT_LAWS:
             assert broken.all(), "a sliding side broke at one point only"
     else:
         assert np.all(sim.bond_break_mode[broken] == 1)
-        if law == "point":
+        if law in POINT_LAWS:
             # B tips about x = 1 (point 0 of the side, at (1, 1)); the trailing point (0, 1) breaks
             assert list(broken) == [False, True], broken
 
@@ -222,3 +222,21 @@ def test_fracture_definition_changes_nothing_where_the_stress_falls():
 def test_fracture_fraction_is_validated():
     with pytest.raises(InputError, match="fracture_fraction"):
         CrushParams(fracture_fraction=0.7).validate()
+
+
+@pytest.mark.parametrize("law, n_v", [("side-brittle", 50), ("point", 50), ("side-plastic", 20), ("point-plastic", 20)])
+def test_sigma_p_under_load_step_refinement(law, n_v):
+    """Halving the load step (2e-3 -> 1e-3 σc per step, μs = 0, the config's solver otherwise):
+    the plastic laws' σp moves by < 0.5 %; the laws that break a point the step it reaches -f_c
+    lose a third of it (benchmarks/bench_load_step.py measures the same on an n_v = 200 disk over
+    four halvings: it keeps falling). Under rigid cells each step breaks every point that the
+    step's converged solution puts at the threshold, so the damage per unit load grows as the
+    step shrinks."""
+    tess = generate(0.01, n_v=n_v, lam=0.8, seed=1)
+    sp = [crush(tess, CrushParams(bond_law=law, mu_s=0.0, load_step=h, accel="nncg", tol=1e-7,
+                                  max_stress_ratio=30.0)).summary["sigma_p_over_sigma_c"] for h in (2e-3, 1e-3)]
+    change = sp[1] / sp[0] - 1.0
+    if law.endswith("plastic"):
+        assert abs(change) < 0.005, (law, sp)
+    else:
+        assert change < -0.2, (law, sp)

@@ -136,8 +136,8 @@ def test_post_peak_cap_leaves_the_peak_and_the_failure_unchanged(disk40):
 def test_post_peak_cap_rewinds_when_the_stress_recovers():
     """A light platen makes σ_F dip and recover after a break: the capped steps are discarded and redone
     uncapped, so σp is exactly the uncapped run's and the series has each step once. (Which disks dip
-    and recover depends on the load path: of n_v = 40, λ = 0.8 seeds 1–8, seeds 3 and 4 do.)"""
-    disk = generate(0.01, n_v=40, lam=0.8, seed=3)
+    and recover depends on the load path: of n_v = 40, λ = 0.8 seeds 1–12, seeds 2, 4 and 7 do.)"""
+    disk = generate(0.01, n_v=40, lam=0.8, seed=4)
     kw = dict(mu_s=0.3, tol=1e-6, platen_mass_ratio=0.01)
     full = crush(disk, CrushParams(**kw))
     cap = crush(disk, CrushParams(post_peak_sweeps=5, post_peak_drop=1e-3, post_peak_start="below_peak", **kw))
