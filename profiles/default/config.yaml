@@ -10,6 +10,11 @@ rerun-triggers: [mtime, params, input, software-env]
 max-checksum-file-size: 100000000
 printshellcmds: true
 keep-going: false
+# A job that dies on its own (kill -9 of the crush) is cleaned up by Snakemake: outputs and marks
+# deleted. When Snakemake itself is killed (or the machine goes down), its running jobs stay
+# marked in .snakemake/incomplete/, and if one had written an output the next plain run would
+# stop with IncompleteFilesException; with this it deletes those outputs and reruns the job
+# (tests/test_faults.py).
 rerun-incomplete: true
 # Snakemake's rate limiter (default 100/1s) wakes the scheduler every timespan, and each wake-up
 # re-evaluates every ready job (params, resources, input sizes). With hundreds of crushes waiting
