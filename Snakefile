@@ -1,5 +1,6 @@
 # Reproduce the figures of Nguyen et al., PRE 91, 022203 (2015) with the bcm engine.
 #   snakemake -c2                                  # every figure, table and results/summary.md
+#   snakemake -c2 readings                         # the readings study (results/readings.md)
 #   snakemake -c2 fig7                             # one figure
 #   snakemake -c2 --configfile config/smoke.yaml   # reduced run of the whole chain
 # See README.md ("Reproducing the paper's figures"). The between-workflow cache is on by default (profiles/default).
@@ -33,6 +34,9 @@ configfile: "config/config.yaml"
 validate(config, "workflow/schemas/config.schema.yaml")
 
 
+report: "workflow/report/workflow.rst"
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/tessellation.smk"
 include: "workflow/rules/simulation.smk"
@@ -40,6 +44,7 @@ include: "workflow/rules/aggregation.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/readings.smk"
+include: "workflow/rules/cache_check.smk"
 
 
 if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "accuracy.smk")):
@@ -65,4 +70,3 @@ rule all:
     input:
         rules.figures.input,
         rules.run_cost.output,
-        rules.readings.input,

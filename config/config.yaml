@@ -15,17 +15,17 @@ boundary_sides: null
 crush:
   sigma_c: 1.0e+7          # Pa: the paper's 10 MPa
   mu_s: 0.3                # the paper's value for Figs 5, 7, 9
-  # The reading of the bond law (bcm.simulation, "Bond laws"). `point` is the paper's code
-  # (LMGC90's IQS_MOHR_DS_CLB: each of a side's two points its own cohesive Coulomb contact) and
-  # its Sec. II ("can lose its cohesion for normal force f_n = -sigma_c L/2 reached at any of the
-  # two contact points"); and of the three laws under the converged spring loading it is the one
-  # whose numbers agree with the paper where the laws differ most (results/readings.md): the
-  # mu_s dependence of Fig 6 (x3.5 from mu_s 0 to 1; paper x3; side-plastic x26, side-brittle
-  # x2.4), the Weibull m at lambda = 0.8 and the size exponent b. Against it: its sigma_p is
-  # 0.28-0.33x the paper's, and Sec. V's picture of critical contacts that "will generally not
-  # open unless collectively with other contacts" is side-plastic's. side-plastic is the engine's
-  # default (CrushParams); the other laws are this key away.
-  bond_law: point
+  # The reading of the bond law (bcm.simulation, "Bond laws"). side-plastic: a side at a
+  # threshold holds its threshold force until it opens or slides (Sec. V: "the force at such a
+  # critical contact cannot exceed its tensile threshold"), with Sec. II's shear bound on the
+  # side's total tangential force. Of the laws, only the plastic ones (side-plastic and
+  # point-plastic, which agree to 0.1 % at mu_s = 0) give a sigma_p converged in the load step:
+  # the laws that break a point in the step it reaches -f_c (side-brittle, point: LMGC90's
+  # IQS_MOHR_DS_CLB) lose half their sigma_p each time the step is quartered, with no limit in
+  # sight (benchmarks/bench_load_step.py; docs/model.md, "Bond laws and the load step"), so
+  # their agreement with the paper at one load step (results/readings.md) is not a property of
+  # the model. The paper gives no load step.
+  bond_law: side-plastic
   platen_friction: 0.3     # not given by the paper; equal to mu_s so the platen neither locks nor slips first
   density: 2500.0          # kg/m^3, not given; a ceramic/mineral value. Quasi-static: sigma_p does not depend on it
   loading: spring          # determinate peak (pitfalls §1); the paper's imposed velocity is solver-dependent
@@ -33,16 +33,22 @@ crush:
   tol: 1.0e-7              # Quad norm; <= 0.25 % on sigma_p on the reduced work-precision set (README); 1e-6 is 7.5 % low at n_v = 200
   max_sweeps: 100000
   accel: nncg              # conjugate-gradient-accelerated NLGS: same tolerance, ~2x fewer sweeps (README, Speed)
-  # Right after a step that broke a bond, cap the sweeps per step: the remaining steps only carry
-  # the run to the failure test, and a capped step within 2 % of the peak (post_peak_drop) rewinds
-  # and redoes them uncapped, so sigma_p is never computed capped (benchmarks/bench_post_peak.py
-  # measures that it is unchanged). Off (null) where a figure shows the post-peak state (Figs 4, 5, 8).
+  # Past the peak, cap the sweeps per step at post_peak_sweeps: the remaining steps only carry
+  # the run to the failure test. The cap starts once a bond has broken and sigma_F has dropped
+  # post_peak_drop below the running peak (below_peak); a capped step that comes back within
+  # post_peak_drop of the peak rewinds and is redone uncapped, so sigma_p is never computed
+  # capped. Not on a break alone ("break"): under the point law points break all along the
+  # loading, and capped steps there break points that a converged step would not, which lowers
+  # sigma_p by up to 3 % (benchmarks/bench_levers.py, docs/performance.md "Levers").
+  # Off (null) where a figure shows the post-peak state (Figs 4, 5, 8).
   post_peak_sweeps: 2000
-  # Stop as "no_failure" once the spring force reaches 30 sigma_c d: 25x the paper's largest
-  # strength (1.2 sigma_c), far above any peak we measured on disks that do fail (<= ~12), so a
-  # censored run is genuinely unbreakable at this load (frictional struts, LP bound unbounded).
-  # Censored runs are kept and reported as right-censored at this stress, never dropped.
-  max_stress_ratio: 30.0
+  post_peak_start: below_peak
+  # Stop as "no_failure" (right-censored) once the spring force reaches max_stress_ratio sigma_c d.
+  # From the measured peaks, not the paper: the highest peak of a disk that failed under this
+  # law in the readings study, 23.5 sigma_c (n_v = 200, mu_s = 1; results/readings.md), rounded
+  # up. Censored runs are kept and reported as
+  # right-censored at this stress.
+  max_stress_ratio: 24.0
 
 # Statistics of the figures and of results/summary.md.
 stats:
@@ -140,7 +146,9 @@ readings:
     lmgc90_v2e-6: {loading: velocity, strain_step: 2.0e-6, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}
     lmgc90_v2e-7: {loading: velocity, strain_step: 2.0e-7, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}
     lmgc90_v2e-8: {loading: velocity, strain_step: 2.0e-8, accel: none, norm: quad, tol: 1.666e-4, max_sweeps: 3000, max_steps: 20000}
-  crush: {}      # overrides of the crush block for every crush of the study
+  # overrides of the crush block for every crush of the study: side-plastic peaks reach 17 sigma_c
+  # (results/readings.md), far above the paper reading's censoring load
+  crush: {max_stress_ratio: 30.0}
   screen: {n_v: 200, lam: 0.8, seed: 1, samples: 4, mu_s: [0.0, 0.3, 1.0]}
   headline:
     # factor levels over `base`, one reading each: the three laws under the converged spring

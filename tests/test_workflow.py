@@ -22,7 +22,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 FIGS = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
 SMOKE = ["--configfile", "config/smoke.yaml"]
-SMOKE_CRUSHES = 39 + 56  # the smoke config's figure crushes and its tiny readings study
+SMOKE_CRUSHES = 39  # the smoke config's figure crushes (the default target)
+SMOKE_READING_CRUSHES = 56  # its tiny readings study (target `readings`)
 FROM_CACHE = "will be obtained from global between-workflow cache"
 
 pytestmark = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
@@ -57,7 +58,7 @@ def wf(tmp_path_factory):
         else:
             shutil.copy2(src, wf / name)
     t0 = time.perf_counter()
-    smk(wf, "-c2", *SMOKE)
+    smk(wf, "-c2", "all", "readings", *SMOKE)  # the default target and the readings study (targets first: --configfile takes several values)
     wf.joinpath("smoke_wall_time.txt").write_text(f"{time.perf_counter() - t0:.1f}\n")
     return wf
 
@@ -169,8 +170,8 @@ def test_cache_hits_for_all_simulations_after_deleting_results(wf):
     shutil.move(wf / "results", wf / "results.kept")
     try:
         counts, out = plan(wf)
-        n_sim = counts["crush"] + counts["tessellate"]
-        assert counts["crush"] == SMOKE_CRUSHES and n_sim > SMOKE_CRUSHES
+        n_sim = counts["crush"] + counts["tessellate"] + counts["limit"]
+        assert counts["crush"] == SMOKE_CRUSHES and n_sim > SMOKE_CRUSHES and counts["limit"] > 0
         assert out.count(FROM_CACHE) == n_sim
         assert "will be written to global between-workflow cache" not in out
     finally:
@@ -185,7 +186,9 @@ def test_changing_one_mu_reruns_exactly_those_simulations(wf):
     assert counts.get("crush") == samples and "tessellate" not in counts
     crushed = re.findall(r"output: (results/crush/\S+?)/run\.summary\.json", out)
     assert len(crushed) == samples and all("/mu0.4_" in c for c in crushed)
-    assert out.count("will be written to global between-workflow cache") == samples
+    # ... and the LP bounds of those three (Fig 6's table reports them), nothing else
+    assert counts.get("limit") == samples
+    assert out.count("will be written to global between-workflow cache") == 2 * samples
 
 
 @contextlib.contextmanager
@@ -210,7 +213,8 @@ def test_editing_the_engine_reruns_the_simulations_and_reverting_reuses_them(wf)
     with edited(wf / "bcm/solver.py"):
         counts, out = plan(wf)
         assert counts.get("crush") == SMOKE_CRUSHES  # every simulation ...
-        assert "tessellate" not in counts  # ... but not the tessellations (solver.py is not theirs)
+        # ... but not the tessellations nor the LP bounds (solver.py is not theirs)
+        assert "tessellate" not in counts and "limit" not in counts
         assert FROM_CACHE not in out  # new cache keys
     assert "Nothing to be done" in plan(wf)[1]
     # a module no simulation imports is not in the key
@@ -260,10 +264,9 @@ def test_float_integer_or_shadowed_key_fails_before_any_job(wf, overlay, key):
 
 
 def test_smoke_chain_runs_a_tiny_readings_study(wf):
-    """The default target includes the readings study: its report names every screened bond law
-    and pole, its table has screen and headline rows with the paper's values, and the summary
-    names the config's reading (config.yaml's bond law, point) and the reading closest to each
-    paper number."""
+    """The readings study (its own target): its report names every screened bond law and pole,
+    its table has screen and headline rows with the paper's values, and the summary names the
+    config's reading (the smoke config keeps config.yaml's bond law, side-plastic)."""
     text = (wf / "results/readings.md").read_text()
     for name in ("side-plastic|flat", "side-brittle|vertex", "point|flat|pf0.3|lmgc90_v2e-5"):
         assert f"| {name}" in text, name
@@ -273,7 +276,7 @@ def test_smoke_chain_runs_a_tiny_readings_study(wf):
     assert (t[t.quantity == "m_lam0.8"].paper == 10.0).all()
     assert (wf / "results/figures/readings.png").stat().st_size > 0
     summary = (wf / "results/summary.md").read_text()
-    assert "## The reading" in summary and "bond law **point**" in summary
+    assert "## The reading" in summary and "bond law **side-plastic**" in summary
     # what the Fig 6 mean is over is said as computed (it leaves the censored disks out)
     assert "never dropped" not in summary and "Fig 6 means are over the disks that failed only" in summary
 
@@ -291,9 +294,12 @@ def test_full_config_plans_every_figure(wf):
         assert f"results/figures/{f}.pdf" in out
     assert "results/summary.md" in out and "results/run_cost.md" in out
     assert "workprecision" not in out
-    # 522 figure crushes and 602 of the readings study, whose table the summary reads
-    assert "results/tables/readings.csv" in out
-    assert re.search(r"^crush\s+1124$", out, re.M)
+    # 522 figure crushes; the LP bound only for the figures whose tables report it (Figs 5 and 6:
+    # 6 + 99 disk and mu_s pairs); the readings study (602 crushes) is its own target
+    assert re.search(r"^crush\s+522$", out, re.M) and re.search(r"^limit\s+105$", out, re.M)
+    assert "results/tables/readings.csv" not in out
+    _, out = smk(wf, "-n", "-c2", "readings")
+    assert re.search(r"^crush\s+602$", out, re.M) and "limit" not in out.split("Job stats", 1)[1]
 
 
 def test_lint_and_snakefmt():
@@ -310,4 +316,42 @@ def test_slurm_profile_dry_runs(wf):
     pytest.importorskip("snakemake_executor_plugin_slurm")
     smk(wf, "-n", "--workflow-profile", "profiles/slurm", *SMOKE)  # raises unless the dry run succeeds
     _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm")
-    assert re.search(r"^crush\s+1124$", out, re.M)
+    assert re.search(r"^crush\s+522$", out, re.M)
+
+
+def test_report_holds_every_figure_with_its_caption(wf):
+    """`snakemake --report` after the run: one self-contained HTML page with every figure, table and
+    report of the run embedded, each with its caption from workflow/report/ (the parameters read
+    from the run's config, the paper's value it reproduces) and the workflow's description."""
+    import yaml
+
+    t0 = time.perf_counter()
+    smk(wf, "-c2", *SMOKE, "--report", "results/report.html")
+    html = (wf / "results/report.html").read_text()
+    print(f"report: {len(html) / 1e6:.1f} MB in {time.perf_counter() - t0:.1f} s")
+    assert len(html) > 1_000_000  # the figures are in the page (data URIs), not linked to
+    # the report's data: {path: {"caption": html, "labels": ..., "data_uri": ...}} and the description
+    results = json.loads(re.search(r"^\s*var results = (\{.*\});$", html, re.M).group(1))
+    desc = json.loads(re.search(r"^\s*var workflow_desc = (.*);$", html, re.M).group(1))
+    assert "Bonded-cell model: the Brazilian test" in desc and "σc = 10 MPa" in desc
+    smoke = yaml.safe_load((wf / "config/smoke.yaml").read_text())
+    title = {"fig1": "Voronoi meshes of the disk", "fig4": "incipient cracking",
+             "fig5": "axial stress versus axial strain", "fig6": "compressive strength versus intercell friction",
+             "fig7": "Weibull statistics of the strength", "fig8": "normal-force network just before rupture",
+             "fig9": "size effect"}
+    paper = {"fig6": "about 0.4 at μs = 0 to about 1.2 at μs = 1", "fig7": "from about 6 at λ = 0 to about 10 at λ = 0.8",
+             "fig9": "b ≈ 0.24 at λ = 0.8"}
+    for f in FIGS:
+        for p in (f"results/figures/{f}.png", f"results/figures/{f}.pdf", f"results/tables/{f}.csv"):
+            assert p in results, p
+            r = results[p]
+            assert r["data_uri"].startswith("data:") and r["labels"]["figure"] == f, p
+            cap = " ".join(r["caption"].split())
+            assert title[f] in cap and "Reproduces the paper's Fig." in cap, (p, cap)
+            assert paper.get(f, "") in cap, (p, cap)
+            # the parameters are the run's (smoke) config, not the paper's
+            run = f"n_v = {smoke[f]['n_v']}," if "n_v" in smoke[f] else f"{smoke[f]['samples']} tessellations per point"
+            assert run in cap, (p, cap)
+    assert "the headline numbers, ours against the paper's" in results["results/summary.md"]["caption"]
+    for p in ("results/run_cost.md", "results/tables/run_cost.csv"):
+        assert "what the crushes cost" in results[p]["caption"], p

@@ -46,6 +46,7 @@ rule aggregate:
             if AGG_NEEDS[w.fig]["tess"]
             else []
         ),
+        limit=lambda w: fig_limit_files(w.fig) if w.fig in LIMIT_FIGURES else [],
         script="workflow/scripts/aggregate.py",
     output:
         "results/aggregate/{fig}.parquet",
@@ -79,8 +80,18 @@ rule run_cost:
         ),
         script="workflow/scripts/run_cost.py",
     output:
-        table="results/tables/run_cost.csv",
-        report="results/run_cost.md",
+        table=report(
+            "results/tables/run_cost.csv",
+            caption="../report/run_cost.rst",
+            category="Run cost",
+            labels={"file": "per figure (CSV)"},
+        ),
+        report=report(
+            "results/run_cost.md",
+            caption="../report/run_cost.rst",
+            category="Run cost",
+            labels={"file": "report (Markdown)"},
+        ),
     log:
         "results/logs/run_cost.log",
     conda:

@@ -44,7 +44,8 @@ def engine_sources(*roots):
 
 
 ENGINE_TESS = engine_sources("tessellation", "io")
-ENGINE = engine_sources("brazilian", "tessellation", "io", "limit")
+ENGINE = engine_sources("brazilian", "tessellation", "io")
+ENGINE_LIMIT = engine_sources("limit", "tessellation", "io")
 VERSIONS = {
     "python": ".".join(map(str, sys.version_info[:3])),
     "numpy": numpy.__version__,
@@ -68,6 +69,10 @@ TESS = {}  # tessellation id -> generate() arguments
 RUNS = {}  # run id "tess/cp" -> {"tess": id, "crush": full CrushParams dict}
 FIG_RUNS = {f: [] for f in FIGURES}  # figure -> [{"run": id, labels...}]
 FIG_TESS = {f: [] for f in FIGURES}  # figure -> [{"tess": id, labels...}]
+LIMITS = {}  # limit id "tess/lim" -> {"tess": id, "sigma_c", "mu_s", "platen_friction"}
+# The figures whose tables report the limit-analysis bound next to sigma_p; the LP is its own
+# job, requested only by these figures' aggregates, never by a crush.
+LIMIT_FIGURES = ("fig5", "fig6")
 
 
 def tess_id(lam, seed, n_v=None, d0=None, d=None, pole=None):
@@ -182,6 +187,24 @@ def crush_params(wildcards):
         "tessellation": TESS[wildcards.tess],
         "versions": VERSIONS,
     }
+
+
+def limit_id(rid):
+    """The limit-analysis job of run ``rid``: the same disk, sigma_c, mu_s and platen friction."""
+    crush = RUNS[rid]["crush"]
+    spec = {k: float(crush[k]) for k in ("sigma_c", "mu_s", "platen_friction")}
+    lid = f"{RUNS[rid]['tess']}/mu{_fmt(spec['mu_s'])}_pf{_fmt(spec['platen_friction'])}_sc{_fmt(spec['sigma_c'])}"
+    LIMITS[lid] = {"tess": RUNS[rid]["tess"], **spec}
+    return lid
+
+
+def limit_params(wildcards):
+    lid = f"{wildcards.tess}/{wildcards.lim}"
+    return {**LIMITS[lid], "tessellation": TESS[wildcards.tess], "versions": VERSIONS}
+
+
+def fig_limit_files(fig):
+    return [f"results/limit/{limit_id(r['run'])}.json" for r in FIG_RUNS[fig]]
 
 
 def crush_prefix(rid):
@@ -313,6 +336,8 @@ strict_integers(
 )
 _plan()
 _plan_readings()
+for _fig in LIMIT_FIGURES:
+    fig_limit_files(_fig)  # fills LIMITS
 
 
 # Scheduling: longest crushes first. Snakemake starts the ready jobs of highest priority first, so

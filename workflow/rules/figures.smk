@@ -8,9 +8,29 @@ rule figure:
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/{fig}.py",
     output:
-        png="results/figures/{fig}.png",
-        pdf="results/figures/{fig}.pdf",
-        table="results/tables/{fig}.csv",
+        # in `snakemake --report`: one caption file for the seven figures, its text chosen by
+        # the {fig} wildcard (Jinja in the caption; report() takes no wildcards in caption=)
+        png=report(
+            "results/figures/{fig}.png",
+            caption="../report/figure.rst",
+            category="Figures",
+            subcategory="{fig}",
+            labels={"figure": "{fig}", "file": "figure (PNG)"},
+        ),
+        pdf=report(
+            "results/figures/{fig}.pdf",
+            caption="../report/figure.rst",
+            category="Figures",
+            subcategory="{fig}",
+            labels={"figure": "{fig}", "file": "figure (PDF)"},
+        ),
+        table=report(
+            "results/tables/{fig}.csv",
+            caption="../report/figure.rst",
+            category="Figures",
+            subcategory="{fig}",
+            labels={"figure": "{fig}", "file": "numbers (CSV)"},
+        ),
     log:
         "results/logs/figures/{fig}.log",
     wildcard_constraints:
@@ -28,11 +48,15 @@ rule summary:
     input:
         tables=expand("results/tables/{fig}.csv", fig=["fig6", "fig7", "fig9"]),
         fig6="results/aggregate/fig6.parquet",
-        readings="results/tables/readings.csv",
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/summary.py",
     output:
-        "results/summary.md",
+        report(
+            "results/summary.md",
+            caption="../report/summary.rst",
+            category="Summary",
+            labels={"file": "summary (Markdown)"},
+        ),
     log:
         "results/logs/summary.log",
     conda:
@@ -44,6 +68,10 @@ rule summary:
         # never pulls the hour-long work-precision study into the default target; after
         # rerunning that study, `snakemake -c2 --forcerun summary` updates the summary.
         work_precision="results/tables/work_precision.csv",
+        # Likewise the readings study's table (`snakemake -c2 readings`, committed in results/):
+        # the summary compares this config's reading with the others; a param, so the default
+        # target never runs the study's 602 crushes.
+        readings="results/tables/readings.csv",
     script:
         "../scripts/summary.py"
 

@@ -31,3 +31,28 @@ rule crush:
         run=crush_params,
     script:
         "../scripts/crush.py"
+
+
+# The rigid-plastic (limit-analysis) upper bound on sigma_p of one disk: an LP, cached like a
+# crush and keyed on the tessellation, sigma_c, mu_s, platen friction and the LP code only (the
+# bound does not depend on the bond law or the solver). Requested by the figures whose tables
+# report it (LIMIT_FIGURES), never on a crush's path.
+rule limit:
+    input:
+        tess="results/tess/{tess}.parquet",
+        engine=ENGINE_LIMIT,
+        script="workflow/scripts/limit_bound.py",
+    output:
+        "results/limit/{tess}/{lim}.json",
+    log:
+        "results/logs/limit/{tess}/{lim}.log",
+    cache: "omit-software"
+    conda:
+        "../envs/bcm.yaml"
+    resources:
+        runtime=60,
+        mem_mb=2000,
+    params:
+        limit=limit_params,
+    script:
+        "../scripts/limit_bound.py"

@@ -18,7 +18,7 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      bond_law: {enum: [side-plastic, side-brittle, point]}
+      bond_law: {enum: [side-plastic, side-brittle, point, point-plastic]}
       pole: {enum: [flat, vertex]}
       platen_friction: {type: number, minimum: 0}
       regime: {type: string}
@@ -62,7 +62,7 @@ $defs:
       sigma_c: {$ref: "#/$defs/pos"}
       mu_s: {type: number, minimum: 0}
       platen_friction: {type: number, minimum: 0}
-      bond_law: {enum: [side-plastic, side-brittle, point]}
+      bond_law: {enum: [side-plastic, side-brittle, point, point-plastic]}
       density: {$ref: "#/$defs/pos"}
       loading: {enum: [spring, velocity]}
       load_step: {type: number, exclusiveMinimum: 0, maximum: 0.5}
@@ -115,7 +115,7 @@ properties:
         additionalProperties: false
         required: [bond_law, pole, platen_friction, regime]
         properties:
-          bond_law: {type: array, minItems: 1, uniqueItems: true, items: {enum: [side-plastic, side-brittle, point]}}
+          bond_law: {type: array, minItems: 1, uniqueItems: true, items: {enum: [side-plastic, side-brittle, point, point-plastic]}}
           pole: {type: array, minItems: 1, uniqueItems: true, items: {enum: [flat, vertex]}}
           platen_friction: {type: array, minItems: 1, uniqueItems: true, items: {type: number, minimum: 0}}
           regime: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}

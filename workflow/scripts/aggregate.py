@@ -1,7 +1,8 @@
 """Snakemake script: one Parquet per figure, one row per run.
 
 Columns: the figure's labels (sweep values, sample), the scalar summary entries, the tessellation
-parameters (tess_*), the crush parameters (p_*), the limit-analysis bound (limit_*), and as list
+parameters (tess_*), the crush parameters (p_*), the limit-analysis bound (limit_*, for the figures whose
+aggregate has `limit` inputs), and as list
 columns the series (s_<col>), the contact network (net_<col>) and the cell outlines (cells_*)
 when the figure needs them.
 """
@@ -20,6 +21,7 @@ items = snakemake.params.runs
 series = iter(snakemake.input.series)
 network = iter(snakemake.input.network)
 tess = iter(snakemake.input.tess)
+limits = iter(snakemake.input.limit)
 rows = []
 for item, spath in zip(items, snakemake.input.summary):
     with open(spath) as f:
@@ -28,7 +30,9 @@ for item, spath in zip(items, snakemake.input.summary):
     row.update({k: v for k, v in s.items() if not isinstance(v, (dict, list))})
     row.update({f"tess_{k}": v for k, v in s["tessellation"].items() if not isinstance(v, (dict, list))})
     row.update({f"p_{k}": v for k, v in s["params"].items()})
-    row.update({f"limit_{k}": v for k, v in s.get("limit", {}).items()})
+    if snakemake.input.limit:
+        with open(next(limits)) as f:
+            row.update({f"limit_{k}": v for k, v in json.load(f).items()})
     if needs["series"]:
         df = pd.read_parquet(next(series), columns=needs["series"])
         row.update({f"s_{c}": df[c].tolist() for c in needs["series"]})

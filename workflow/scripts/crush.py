@@ -8,7 +8,6 @@ import pandas as pd  # noqa: E402
 
 from bcm.brazilian import CrushParams, crush  # noqa: E402
 from bcm.io import load_tessellation, write_json, write_parquet  # noqa: E402
-from bcm.limit import limit_load  # noqa: E402
 
 run = snakemake.params.run
 params = CrushParams(**run["crush"])
@@ -21,15 +20,11 @@ for k in ("lam", "seed"):
 out = {os.path.basename(f).split(".", 1)[1]: f for f in snakemake.output}
 with open(snakemake.log[0], "w") as log:
     sys.stderr = log  # progress lines go to the log
-    res = crush(tess, params, progress=True)
-    sys.stderr = sys.__stderr__
-    summary = dict(res.summary)
-    # Context: the rigid-plastic (limit-analysis) upper bound on sigma_p for the same disk.
     try:
-        lim = limit_load(tess, params.sigma_c, params.mu_s, params.platen_friction)
-        summary["limit"] = {"status": lim.status, "sigma_over_sigma_c": lim.sigma_over_sigma_c}
-    except Exception as e:  # the LP is context only; never fail a crush because of it
-        summary["limit"] = {"status": f"error: {e}", "sigma_over_sigma_c": float("nan")}
+        res = crush(tess, params, progress=True)
+    finally:  # an error's traceback goes to the job's stderr too, not only to the log
+        sys.stderr = sys.__stderr__
+    summary = dict(res.summary)
     summary["run"] = run
     network = res.network if res.network is not None else pd.DataFrame({"snapshot": pd.Series([], dtype=str)})
     write_parquet(res.series, out["series.parquet"])
@@ -37,4 +32,4 @@ with open(snakemake.log[0], "w") as log:
     write_parquet(res.bonds, out["bonds.parquet"])
     write_json(summary, out["summary.json"])
     print(f"status={summary['status']} sigma_p/sigma_c={summary['sigma_p_over_sigma_c']:.4f} "
-          f"steps={summary['n_steps']} wall={summary['wall_time']:.1f} s limit={summary['limit']}", file=log)
+          f"steps={summary['n_steps']} wall={summary['wall_time']:.1f} s", file=log)

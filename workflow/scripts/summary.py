@@ -106,34 +106,41 @@ else:
     lines += ["The paper's solver regime is measured by `snakemake -c2 workprecision`; rerun the summary after it.", ""]
 # The reading: the config's choice of the model's open factors, and what the readings study
 # (results/readings.md, reduced sizes) measures for it and for the reading closest to the paper.
-rd = pd.read_csv(snakemake.input.readings)
 mine = dict(bond_law=cfg.p_bond_law, pole=cfg.tess_pole, platen_friction=float(cfg.p_platen_friction),
             regime="spring" if cfg.p_loading == "spring" else None)
-is_mine = ((rd.bond_law == mine["bond_law"]) & (rd.pole == mine["pole"])
-           & np.isclose(rd.platen_friction, mine["platen_friction"]) & (rd.regime == mine["regime"]))
 lines += [
     "## The reading",
     "",
     f"These figures use bond law **{mine['bond_law']}**, pole **{mine['pole']}**, platen friction "
     f"**{mine['platen_friction']:g}** and {'the converged spring loading' if mine['regime'] else 'imposed velocity'} "
-    "(config/config.yaml argues each). The readings study (results/readings.md, reduced disks) measures the "
-    "same numbers for every reading; the closest to the paper is the one with the smallest |log(ours/paper)|.",
-    "",
-    "| quantity | paper | this reading (readings study) | closest reading | its value |",
-    "|---|---|---|---|---|",
+    "(config/config.yaml argues each).",
 ]
-for q in ["sp_mu0", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"]:
-    g = rd[(rd.quantity == q) & np.isfinite(rd.value) & (rd.value > 0)]
-    if not len(g):
-        continue
-    paper = float(g.paper.iloc[0])
-    own = g[is_mine.loc[g.index] & (g.stage == "headline")]
-    if not len(own):
-        own = g[is_mine.loc[g.index]]
-    best = g.loc[(np.log(g.value / paper)).abs().idxmin()]
-    fmt = lambda r: f"{r.value:.3g}" + (f" [{r.lo:.3g}, {r.hi:.3g}]" if np.isfinite(r.lo) else "")  # noqa: E731
-    lines.append(f"| {q} | {paper:g} | {fmt(own.iloc[0]) if len(own) else '–'} | {best.reading} ({best.stage}) | "
-                 f"{fmt(best)} |")
+rd_path = snakemake.params.readings
+if os.path.exists(rd_path) and os.path.getsize(rd_path) > 0:
+    rd = pd.read_csv(rd_path)
+    is_mine = ((rd.bond_law == mine["bond_law"]) & (rd.pole == mine["pole"])
+               & np.isclose(rd.platen_friction, mine["platen_friction"]) & (rd.regime == mine["regime"]))
+    lines += [
+        "The readings study (results/readings.md, reduced disks) measures the same numbers for every "
+        "reading; the closest to the paper is the one with the smallest |log(ours/paper)|.",
+        "",
+        "| quantity | paper | this reading (readings study) | closest reading | its value |",
+        "|---|---|---|---|---|",
+    ]
+    for q in ["sp_mu0", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"]:
+        g = rd[(rd.quantity == q) & np.isfinite(rd.value) & (rd.value > 0)]
+        if not len(g):
+            continue
+        paper = float(g.paper.iloc[0])
+        own = g[is_mine.loc[g.index] & (g.stage == "headline")]
+        if not len(own):
+            own = g[is_mine.loc[g.index]]
+        best = g.loc[(np.log(g.value / paper)).abs().idxmin()]
+        fmt = lambda r: f"{r.value:.3g}" + (f" [{r.lo:.3g}, {r.hi:.3g}]" if np.isfinite(r.lo) else "")  # noqa: E731
+        lines.append(f"| {q} | {paper:g} | {fmt(own.iloc[0]) if len(own) else '–'} | {best.reading} ({best.stage}) | "
+                     f"{fmt(best)} |")
+else:
+    lines += ["", "The other readings are measured by `snakemake -c2 readings`; rerun the summary after it."]
 lines += ["", "Per-figure numbers: results/tables/figN.csv.", ""]
 with open(snakemake.output[0], "w") as f:
     f.write("\n".join(lines))
