@@ -30,6 +30,9 @@ from bcm.brazilian import CrushParams, crush  # noqa: E402
 from bcm.scenes import BOND_LAWS  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_crush import _atomic  # noqa: E402
+
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -70,9 +73,7 @@ def main(argv=None):
                       f"broken at peak={r['broken_bonds_at_peak']:5d}  {r['wall_time']:6.1f} s", flush=True)
     df = pd.DataFrame(rows)
     if args.csv:
-        tmp = args.csv + ".tmp"
-        df.to_csv(tmp, index=False)
-        os.replace(tmp, args.csv)
+        _atomic(args.csv, lambda path: df.to_csv(path, index=False))
     verdicts = []
     for law, g in df.groupby("law", sort=False):
         ok = True

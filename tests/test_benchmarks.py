@@ -197,3 +197,45 @@ def test_limit_bench_finds_both_lp_methods_agree_and_rejects_bad_flags(capsys):
         with pytest.raises(SystemExit):
             bench_limit.main(argv)
         assert flag in capsys.readouterr().err
+
+
+def test_load_step_bench_tells_a_converged_law_from_one_that_is_not(tmp_path, capsys):
+    # two halvings of the load step on a small disk: the plastic law's sigma_p holds to 0.5 %, the
+    # point law's falls (tests/test_bond_laws.py measures the same on the engine directly)
+    import bench_load_step
+
+    out = tmp_path / "ls.csv"
+    bench_load_step.main(["--config", str(REPO / "config/config.yaml"), "--nv", "20", "--mu", "0", "--laws", "side-plastic", "point",
+                          "--steps", "4e-3", "2e-3", "1e-3", "--csv", str(out)])
+    rows = pd.read_csv(out)
+    assert len(rows) == 6 and set(rows.law) == {"side-plastic", "point"}
+    sp = rows.set_index(["law", "load_step"]).sigma_p_over_sigma_c
+    assert abs(sp["side-plastic", 1e-3] / sp["side-plastic", 2e-3] - 1) < 0.005
+    assert sp["point", 1e-3] < 0.9 * sp["point", 4e-3]
+    text = capsys.readouterr().out
+    assert "side-plastic converged" in text and "point NOT converged" in text
+    with pytest.raises(SystemExit) as err:
+        bench_load_step.main(["--steps", "1e-3"])
+    assert err.value.code == 2 and "--steps" in capsys.readouterr().err
+
+
+def test_levers_bench_compares_each_setting_with_the_reference(tmp_path, capsys):
+    import bench_levers
+
+    out = tmp_path / "lv.csv"
+    bench_levers.main(["--config", str(REPO / "config/config.yaml"), "--disk-set", "smoke", "--mu", "0", "--settings", "production", "coarse:load_step=4e-3",
+                       "--csv", str(out)])
+    rows = pd.read_csv(out)
+    assert list(rows.setting.unique()) == ["reference", "production", "coarse"] and len(rows) == 6
+    assert (rows[rows.setting == "reference"].rel_diff == 0).all()
+    # side-plastic (the config's law) converges: on these n_v = 30 disks the production settings are
+    # within 1 % of the reference (tol 1e-8, half the load step), and twice their load step is
+    # further from it on each disk
+    prod = rows[rows.setting == "production"].rel_diff.abs().to_numpy()
+    coarse = rows[rows.setting == "coarse"].rel_diff.abs().to_numpy()
+    assert (prod < 0.01).all() and (coarse > prod).all(), (prod, coarse)
+    assert "summary over 2 crushes of the smoke set" in capsys.readouterr().out
+    for bad in (["--settings", "x:tol"], ["--settings", "x:no_such_field=1"], ["--disk-set", "huge"]):
+        with pytest.raises(SystemExit) as err:
+            bench_levers.main(bad)
+        assert err.value.code == 2
