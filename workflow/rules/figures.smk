@@ -39,7 +39,6 @@ rule figure:
         "../envs/bcm.yaml"
     params:
         stats=config["stats"],
-        crush=config["crush"],
     script:
         "../scripts/{wildcards.fig}.py"
 
