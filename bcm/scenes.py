@@ -140,7 +140,10 @@ class SolverSettings:
     breaks a critical bonded side (default 1e-4 × median size / dt);
     vscale (m/s): velocity floor of the norm (default 1e-3 × break_velocity);
     extrapolate in [0, 1]: warm start r_prev + extrapolate·(last increment);
-    relax in (0, 2): over-relaxation ω of NLGS (1 = plain NLGS, the paper's);
+    relax in (0, 1.99]: over-relaxation ω of NLGS (1 = plain NLGS, the paper's); above ~1.3 it
+    can fail to converge where contacts slide (on a sliding block the largest ω that converges
+    is ~1.62 at μ = 0.5 and ~1.33 at μ = 0.8; tests/test_options.py), and a non-converged step
+    is only counted unless ``strict``;
     order: ``interleaved`` (consecutive updates share no body) or ``sorted``
     (bonds by cell pair, then platen and other contacts);
     accel: ``none`` (plain NLGS, the paper's) or ``nncg`` (nonsmooth
