@@ -24,6 +24,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from conftest import copy_project
 
 REPO = Path(__file__).resolve().parents[1]
 OVERLAY = "fig6: {samples: 2, crush: {load_step: 0.002}}\n"
@@ -85,12 +86,7 @@ class Copy(type(Path())):
 @pytest.fixture(scope="module")
 def wf(tmp_path_factory):
     wf = Copy(os.path.realpath(tmp_path_factory.mktemp("faults")))
-    for name in ("Snakefile", "workflow", "config", "profiles", "bcm"):
-        src = REPO / name
-        if src.is_dir():
-            shutil.copytree(src, wf / name, ignore=shutil.ignore_patterns("*.pyc"))  # keeps Numba's cache
-        else:
-            shutil.copy2(src, wf / name)
+    copy_project(wf)
     (wf / "faults.yaml").write_text(OVERLAY)
     # With NUMBA_CACHE_DIR set, Numba files its cache under a hash of the source directory's
     # path, so a copy of bcm/ would compile everything again (a minute on 2 cores). Give the

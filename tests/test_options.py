@@ -349,7 +349,9 @@ def test_out_of_range_option_is_rejected_naming_the_field(field, value, message)
 @pytest.mark.parametrize("kw", [dict(relax=1.99), dict(relax=1e-3), dict(theta=1.0), dict(theta=1e-3),
                                 dict(extrapolate=0.0), dict(extrapolate=1.0)])
 def test_range_ends_are_accepted(kw):
-    SolverSettings(**kw).validate()
+    sim = Scene(polygons=[SQ], solver=SolverSettings(**kw)).compile()  # validates, then builds
+    (field, value), = kw.items()
+    assert getattr(sim.s, field) == value
 
 
 def test_crush_params_reject_relax_and_order_naming_them():

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from conftest import copy_project
 
 REPO = Path(__file__).resolve().parents[1]
 FIGS = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
@@ -51,12 +52,7 @@ def plan(wf, *args):
 @pytest.fixture(scope="module")
 def wf(tmp_path_factory):
     wf = tmp_path_factory.mktemp("wf")
-    for name in ("Snakefile", "workflow", "config", "profiles", "bcm"):
-        src = REPO / name
-        if src.is_dir():
-            shutil.copytree(src, wf / name, ignore=shutil.ignore_patterns("*.pyc"))  # keeps Numba's cache
-        else:
-            shutil.copy2(src, wf / name)
+    copy_project(wf)
     t0 = time.perf_counter()
     smk(wf, "-c2", "all", "readings", *SMOKE)  # the default target and the readings study (targets first: --configfile takes several values)
     wf.joinpath("smoke_wall_time.txt").write_text(f"{time.perf_counter() - t0:.1f}\n")
