@@ -50,6 +50,11 @@ Stresses (compression positive, Pa), all recorded every step:
   ``sigma_F · d²/S`` (S the polygon area);
 * ``sigma_cells``: the paper's Eq. 2 sum over inter-cell contacts only; it
   differs from ``sigma_contacts`` by a rim term of relative order d0/d.
+
+The summary's ``sigma_p_contacts`` and ``sigma_p_cells`` are the largest of these
+over the steps σp is taken from (up to the fracture step, the whole run if the disk
+did not fracture), so that the load the rubble carries after fracture is in none
+of the three strengths.
 """
 
 from __future__ import annotations
@@ -406,7 +411,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     wall = time.perf_counter() - t_start
     cpu = time.process_time() - cpu_start
     series = pd.DataFrame(st.rows)
-    summary = _summary(tess, params, k, sim, series, st.peak_step, status, wall, cpu)
+    summary = _summary(tess, params, k, sim, series, st.peak_step, st.fracture_step, status, wall, cpu)
     summary["post_peak_capped_steps"] = int(series.capped.sum()) if len(series) else 0
     summary["fractured"] = st.fracture_step >= 0
     summary["fracture_step"] = int(st.fracture_step)
@@ -421,11 +426,13 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     return CrushResult(series, summary, network, bonds)
 
 
-def _summary(tess, params, k, sim, series, peak_step, status, wall, cpu):
+def _summary(tess, params, k, sim, series, peak_step, fracture_step, status, wall, cpu):
     import numba
 
     pre = series[series.step <= peak_step] if peak_step >= 0 else series
-    ipk_c = int(series.sigma_contacts.idxmax()) if len(series) else 0
+    # the steps σp is taken from: up to the fracture (module docstring, "Failure")
+    upto = series[series.step <= fracture_step] if fracture_step >= 0 else series
+    ipk_c = int(upto.sigma_contacts.idxmax()) if len(upto) else 0
     sc = params.sigma_c
     peak = series.loc[series.step == peak_step].iloc[0] if peak_step >= 0 else None
     out = dict(
@@ -435,7 +442,7 @@ def _summary(tess, params, k, sim, series, peak_step, status, wall, cpu):
         strain_at_peak=float(peak.strain) if peak is not None else float("nan"),
         sigma_p_contacts=float(series.sigma_contacts.iloc[ipk_c]),
         strain_at_peak_contacts=float(series.strain.iloc[ipk_c]),
-        sigma_p_cells=float(series.sigma_cells.max()),
+        sigma_p_cells=float(upto.sigma_cells.max()),
         contacts_to_F_ratio_at_peak=float(peak.sigma_contacts / peak.sigma_F) if peak is not None and peak.sigma_F > 0 else float("nan"),
         d2_over_S=k["d"] ** 2 / k["S"],
         peak_step=int(peak_step),

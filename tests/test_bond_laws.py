@@ -207,6 +207,10 @@ def test_sigma_p_is_the_peak_at_fracture_when_the_rubble_jams():
     assert after.max() >= sp and se.sigma_F.max() > sp, "this run must be one where the definition matters"
     assert s["sigma_after_fracture_max_over_sigma_c"] == pytest.approx(after.max() / 1e7, rel=1e-12)
     assert se.sigma_spring.iloc[-1] < 6.0 * 1e7, "the rubble was loaded to the censoring stress"
+    # the two other stress measures' strengths come from the same steps as sigma_p
+    upto = se[se.step <= k]
+    assert s["sigma_p_contacts"] == upto.sigma_contacts.max() and s["sigma_p_cells"] == upto.sigma_cells.max()
+    assert se.sigma_contacts.max() > s["sigma_p_contacts"], "the rubble's load must be left out"
 
 
 def test_fracture_definition_changes_nothing_where_the_stress_falls():
