@@ -170,6 +170,7 @@ def detect_breaks(ne, ea, eb, npts, J, r, coh, mu, bond_of, vel, vbreak, law, ou
     """Bond units that lose their cohesion this step, by the bond law ``law``
     (module docstring); mode 1 tension, 2 shear. Returns how many."""
     nbrk = 0
+    holds = law == LAW_PLASTIC or law == LAW_POINT_PLASTIC  # a critical point holds until it opens
     for e in range(ne):
         i = bond_of[e]
         c = coh[e]
@@ -179,7 +180,6 @@ def detect_breaks(ne, ea, eb, npts, J, r, coh, mu, bond_of, vel, vbreak, law, ou
         b = eb[e]
         mode = 0
         for p in range(npts[e]):
-            holds = law == LAW_PLASTIC or law == LAW_POINT_PLASTIC  # a critical point holds until it opens
             if at_tension_limit(r[e, p], c) and (not holds or _rel_vel(J, e, p, vel, a, b) > vbreak):
                 mode = 1
         if mode == 0 and at_shear_limit(r[e, 2], mu[e] * normal_budget(r, e, npts, c)):

@@ -3,7 +3,7 @@
 # How Snakemake 9 (caching/local.py) stores an entry: one file per output, named
 # <sha256 provenance hash><ext> in $SNAKEMAKE_OUTPUT_CACHE (a crush: <h>.summary.json,
 # <h>.series.parquet, <h>.network.parquet, <h>.bonds.parquet; a tessellation <h>.parquet; a
-# limit bound <h>.json). Each file is moved into a tmpXXXXXXXX/ directory of the cache, then
+# limit bound <h>.json). Each file is moved into a tmp<random>/ directory of the cache, then
 # renamed onto its final name: one file is atomic, an entry of several files is not (they land
 # one by one). An entry counts as cached when all its files exist; their content is never
 # checked, and results/ holds symlinks into the cache. So a file truncated or overwritten after
@@ -33,7 +33,7 @@
 # optimisation only: it is written atomically (temp + rename), an unreadable one is ignored, and
 # two workflows writing it at once lose at worst some entries, which are then checked again.
 #
-# A Snakemake killed while storing leaves its tmpXXXXXXXX/ directory in the cache (never read
+# A Snakemake killed while storing leaves its tmp<random>/ directory in the cache (never read
 # by Snakemake); one older than a day cannot belong to a running store and is moved into
 # quarantine/ too.
 #

@@ -1,10 +1,9 @@
 """Snakemake script: one Parquet per figure, one row per run.
 
 Columns: the figure's labels (sweep values, sample), the scalar summary entries, the tessellation
-parameters (tess_*), the crush parameters (p_*), the limit-analysis bound (limit_*, for the figures whose
-aggregate has `limit` inputs), and as list
-columns the series (s_<col>), the contact network (net_<col>) and the cell outlines (cells_*)
-when the figure needs them.
+parameters (tess_*), the crush parameters (p_*), the limit-analysis bound (limit_*, for the
+figures whose aggregate has `limit` inputs), and as list columns the series (s_<col>), the
+contact network (net_<col>) and the cell outlines (cells_*) when the figure needs them.
 """
 import json
 import os
