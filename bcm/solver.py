@@ -345,11 +345,10 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     r ← r + β p, p ← g_k + β p, β = |g_k|²/|g_{k-1}|² (W-diagonal weights;
     restart p = g_k when β > 1). The convergence test is
     made on the plain sweep's change, before any extrapolation, so a
-    converged r is always the projected output of a sweep. At the sweep cap
-    it is not when the cap is a multiple of ``NNCG_PERIOD`` (the config's 1e5
-    and 2,000 are): the last sweep's extrapolation is applied and returned,
-    and can leave rows outside the cone by ~1e-8 of the largest normal impulse
-    (measured on the n_v = 200 disk; an odd cap: 1e-17, round-off).
+    converged r is always the projected output of a sweep; so is the r
+    returned at the sweep cap, where no extrapolation follows the last sweep
+    (an extrapolated iterate can sit outside the cone by 1e-5 of the largest
+    normal impulse near a peak).
 
     Each two-point side remembers, over this call's sweeps, which case of the
     exact local solve it was last in, and tries that case first (``local_side``):
@@ -399,7 +398,8 @@ def _nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, tol, max_sweep
         # Only the sweeps that end a window of check_every are measured, and with NNCG
         # every NNCG_PERIOD-th ("bound" needs the change of every sweep for its rate estimate).
         check = sweep % check_every == 0 or sweep == max_sweeps
-        extrap = accel and sweep % NNCG_PERIOD == 0
+        # never after the last sweep: what is returned is then a sweep's projected output
+        extrap = accel and sweep % NNCG_PERIOD == 0 and sweep < max_sweeps
         if extrap:
             r_before[:ne] = r[:ne]
             vel_before[:] = bod[:, :3]
