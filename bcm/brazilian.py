@@ -69,17 +69,23 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
+from .params import CRUSH, CRUSH_SOLVER, CRUSH_SOLVER_FIELDS, check
 from .scenes import BOND_LAWS, Control, InputError, Material, Scene, SolverSettings, Wall, _finite_number, _require
 from .simulation import Simulation, critical_flags
 
 
 @dataclass
 class CrushParams:
-    """Parameters of a Brazilian crush (SI units). See module docstring."""
+    """Parameters of a Brazilian crush (SI units). See module docstring.
 
-    sigma_c: float = 1e7  # Pa, tensile strength of a side
-    mu_s: float = 0.3  # friction of bonded and broken sides
-    bond_law: str = "side-plastic"  # one of scenes.BOND_LAWS (bcm.simulation, "Bond laws")
+    Each field's meaning and range: :data:`bcm.params.CRUSH`; :meth:`validate`, the flags of
+    ``bcm crush`` and the workflow's config schema are built from it. The solver defaults are
+    :data:`bcm.params.CRUSH_SOLVER` (why they differ from a bare scene's: there).
+    """
+
+    sigma_c: float = Material.sigma_c  # Pa, tensile strength of a side
+    mu_s: float = Material.mu_s  # friction of bonded and broken sides
+    bond_law: str = Material.bond_law  # one of scenes.BOND_LAWS (bcm.simulation, "Bond laws")
     platen_friction: float = 0.3  # platen–cell friction (not given by the paper)
     density: float = 2500.0  # kg/m³ of the cells
     loading: str = "spring"  # "spring" | "velocity"
@@ -90,16 +96,14 @@ class CrushParams:
     dt: float | None = None  # s; default dt_factor · d0 · sqrt(density/σc)
     dt_factor: float = 0.01
     break_velocity_factor: float = 0.3  # break speed / driver speed
-    tol: float = 1e-7  # Quad norm; 1e-6 is up to 2.3 % off on the work-precision disks (README, Accuracy and cost)
-    norm: str = "quad"
-    relax: float = 1.0  # NLGS over-relaxation (1 = plain NLGS)
-    order: str = "interleaved"  # NLGS contact order: "interleaved" | "sorted"
-    # "nncg" (default): conjugate-gradient acceleration of the NLGS sweeps, 2.0-3.3x less wall time
-    # than plain NLGS at the same tolerance for n_v = 100-1000 (README, Speed); "none": plain NLGS, the paper's.
-    accel: str = "nncg"
-    max_sweeps: int = 400000  # the break-up steps need up to ~1.5e5 sweeps at n_v = 200
-    check_every: int = 10
-    strict: bool = False
+    tol: float = CRUSH_SOLVER.tol  # Quad norm
+    norm: str = CRUSH_SOLVER.norm
+    relax: float = CRUSH_SOLVER.relax  # NLGS over-relaxation (1 = plain NLGS)
+    order: str = CRUSH_SOLVER.order  # NLGS contact order: "interleaved" | "storage"
+    accel: str = CRUSH_SOLVER.accel  # "nncg": NNCG on top of the sweeps; "none": plain NLGS, the paper's
+    max_sweeps: int = CRUSH_SOLVER.max_sweeps
+    check_every: int = CRUSH_SOLVER.check_every
+    strict: bool = CRUSH_SOLVER.strict
     alert_factor: float = 0.05  # alert distance / d0
     stop_fraction: float = 0.5  # stop once σ_F < stop_fraction · peak and the bond graph split
     # The disk has fractured when its bond graph holds two fragments of at least this fraction of
@@ -112,9 +116,9 @@ class CrushParams:
     # run rewinds to where the cap began and goes on uncapped (a break re-arms the
     # cap only past a new peak, a drop at once), so no capped step is ever the peak.
     # post_peak_start="below_peak" waits for the drop instead of the break.
-    # benchmarks/bench_post_peak.py measures that σp is unchanged (README, Speed):
-    # with "break", a margin of 0.01 let one capped step hide a later peak on 1 of
-    # 16 disks (-0.06 %); 0.02 changed none of 36.
+    # benchmarks/bench_post_peak.py measures that σp is unchanged
+    # (docs/performance.md#the-post-peak-cap): with "break", a margin of 0.01 let one
+    # capped step hide a later peak on 1 of 16 disks (-0.06 %); 0.02 changed none of 36.
     post_peak_sweeps: int | None = None
     post_peak_drop: float = 0.02
     post_peak_start: str = "break"
@@ -125,37 +129,10 @@ class CrushParams:
     snapshots: bool = False  # record the contact network at the peak and just before rupture
 
     def validate(self):
-        _finite_number("sigma_c", self.sigma_c, lo=0.0, lo_open=True)
-        _finite_number("mu_s", self.mu_s, lo=0.0)
-        _finite_number("platen_friction", self.platen_friction, lo=0.0)
-        _require(self.bond_law in BOND_LAWS,
-                 f"bond_law must be one of {', '.join(repr(x) for x in BOND_LAWS)}, got {self.bond_law!r}")
-        _finite_number("density", self.density, lo=0.0, lo_open=True)
-        _require(self.loading in ("spring", "velocity"), f"loading must be 'spring' or 'velocity', got {self.loading!r}")
-        _finite_number("load_step", self.load_step, lo=0.0, hi=0.5, lo_open=True)
-        _finite_number("strain_step", self.strain_step, lo=0.0, hi=0.01, lo_open=True)
-        _finite_number("spring_period", self.spring_period, lo=2.0)
-        _finite_number("platen_mass_ratio", self.platen_mass_ratio, lo=0.0, lo_open=True)
-        _finite_number("dt", self.dt, lo=0.0, lo_open=True, allow_none=True)
-        _finite_number("dt_factor", self.dt_factor, lo=0.0, lo_open=True)
-        # measured on an n_v = 40 disk (sigma_p/sigma_c): 0.3 -> 2.637, 1 -> 2.640, 10 -> 4.487 (a critical
-        # side outlasts the mechanism's motion), 100 -> no bond ever breaks; so (0, 1], the tested range
-        _finite_number("break_velocity_factor", self.break_velocity_factor, lo=0.0, hi=1.0, lo_open=True)
-        _finite_number("alert_factor", self.alert_factor, lo=0.0, lo_open=True)
-        _finite_number("stop_fraction", self.stop_fraction, lo=0.0, hi=1.0, lo_open=True)
-        _finite_number("fracture_fraction", self.fracture_fraction, lo=0.0, hi=0.5, lo_open=True)
-        _finite_number("max_strain", self.max_strain, lo=0.0, lo_open=True)
-        _finite_number("max_stress_ratio", self.max_stress_ratio, lo=0.0, lo_open=True)
-        _require(self.post_peak_sweeps is None or (isinstance(self.post_peak_sweeps, (int, np.integer)) and self.post_peak_sweeps >= 1),
-                 f"post_peak_sweeps must be null or an integer >= 1, got {self.post_peak_sweeps!r}")
-        _finite_number("post_peak_drop", self.post_peak_drop, lo=0.0, hi=0.5)
-        _require(self.post_peak_start in ("below_peak", "break"),
-                 f"post_peak_start must be 'below_peak' or 'break', got {self.post_peak_start!r}")
-        _require(isinstance(self.max_steps, (int, np.integer)) and self.max_steps >= 1, f"max_steps must be an integer >= 1, got {self.max_steps!r}")
-        SolverSettings(
-            dt=1.0, tol=self.tol, norm=self.norm, max_sweeps=self.max_sweeps, check_every=self.check_every, relax=self.relax,
-            order=self.order, accel=self.accel,
-        ).validate()
+        """Check every field against :data:`bcm.params.CRUSH` (:class:`~bcm.scenes.InputError`
+        naming it); the fields the solver takes are named ``solver.<field>``, as in a scene."""
+        check(self, {k: v for k, v in CRUSH.items() if k not in CRUSH_SOLVER_FIELDS})
+        check(self, {k: CRUSH[k] for k in CRUSH_SOLVER_FIELDS}, "solver.")
 
     @classmethod
     def names(cls):

@@ -23,37 +23,13 @@ import numpy as np
 import yaml
 
 from .geometry import is_convex_ccw, mass_properties
+from .params import BOND_LAWS  # noqa: F401 (bcm.scenes.BOND_LAWS, as the scene format names the laws)
+from .params import MATERIAL, SCENE_SOLVER, SOLVER, InputError, check
+from .params import check_number as _finite_number
+from .params import require as _require
 from .simulation import Simulation, body_radius
 
 DOFS = ("x", "y", "theta")
-
-
-class InputError(ValueError):
-    """Bad user input: the message names the field and the valid range."""
-
-
-def _require(cond: bool, msg: str):
-    if not cond:
-        raise InputError(msg)
-
-
-def _finite_number(name: str, value, *, lo=None, hi=None, lo_open=False, allow_none=False):
-    if value is None and allow_none:
-        return None
-    _require(
-        isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool) and math.isfinite(value),
-        f"{name} must be a finite number, got {value!r}",
-    )
-    v = float(value)
-    if lo is not None:
-        ok = v > lo if lo_open else v >= lo
-        rng = f"> {lo:g}" if lo_open else f">= {lo:g}"
-        if hi is not None:
-            rng += f" and <= {hi:g}"
-        _require(ok and (hi is None or v <= hi), f"{name} must be {rng}, got {v!r}")
-    elif hi is not None:
-        _require(v <= hi, f"{name} must be <= {hi:g}, got {v!r}")
-    return v
 
 
 @dataclass
@@ -106,7 +82,6 @@ class Wall:
     mass: float | None = None
 
 
-BOND_LAWS = ("side-plastic", "side-brittle", "point", "point-plastic")
 POINT_LAWS = ("point", "point-plastic")  # a side is two one-point bond units
 
 
@@ -121,64 +96,39 @@ class Material:
     bond_law: str = "side-plastic"
 
     def validate(self):
-        _finite_number("material.sigma_c", self.sigma_c, lo=0.0, lo_open=True)
-        _finite_number("material.mu_s", self.mu_s, lo=0.0)
-        _require(self.bond_law in BOND_LAWS,
-                 f"material.bond_law must be one of {', '.join(repr(x) for x in BOND_LAWS)}, got {self.bond_law!r}")
+        check(self, MATERIAL, "material.")
 
 
 @dataclass
 class SolverSettings:
     """Time stepping and NLGS settings (see :mod:`bcm.solver` for the norm).
 
-    dt (s); theta in (0, 1]; tol: relative tolerance of the convergence norm;
-    max_sweeps: NLGS sweep cap per step; check_every: sweeps between
-    convergence checks (also the rate-estimation window); norm: ``bound`` or
-    ``quad``; strict: a non-converged step raises instead of being counted;
-    alert (m): contacts with a gap below it enter the solve (default: 5 % of
-    the median polygon size); break_velocity (m/s): opening/sliding speed that
-    breaks a critical bonded side (default 1e-4 × median size / dt);
-    vscale (m/s): velocity floor of the norm (default 1e-3 × break_velocity);
-    extrapolate in [0, 1]: warm start r_prev + extrapolate·(last increment);
-    relax in (0, 1.99]: over-relaxation ω of NLGS (1 = plain NLGS, the paper's); above ~1.3 it
-    can fail to converge where contacts slide (on a sliding block the largest ω that converges
-    is ~1.62 at μ = 0.5 and ~1.33 at μ = 0.8; tests/test_options.py), and a non-converged step
-    is only counted unless ``strict``;
-    order: ``interleaved`` (consecutive updates share no body) or ``sorted``
-    (bonds by cell pair, then platen and other contacts);
-    accel: ``none`` (plain NLGS, the paper's) or ``nncg`` (nonsmooth
-    nonlinear conjugate gradient on top of the sweeps, see :func:`bcm.solver.nlgs`).
+    Each field's meaning and range: :data:`bcm.params.SOLVER`. The defaults of the settings a
+    crush also sets are :data:`bcm.params.SCENE_SOLVER`; a crush's differ in three of them
+    (:data:`bcm.params.CRUSH_SOLVER`). ``alert``, ``break_velocity`` and ``vscale`` default to
+    None, filled in at compile from the median polygon size and ``dt``. Over-relaxation
+    (``relax``) above ~1.3 can fail to converge where contacts slide (on a sliding block the
+    largest ω that converges is ~1.62 at μ = 0.5 and ~1.33 at μ = 0.8; tests/test_options.py),
+    and a non-converged step is only counted unless ``strict``.
     """
 
     dt: float = 1e-4
     theta: float = 0.5
-    tol: float = 1e-6
-    max_sweeps: int = 10000
-    check_every: int = 10
-    norm: str = "quad"
-    strict: bool = False
+    tol: float = SCENE_SOLVER.tol
+    max_sweeps: int = SCENE_SOLVER.max_sweeps
+    check_every: int = SCENE_SOLVER.check_every
+    norm: str = SCENE_SOLVER.norm
+    strict: bool = SCENE_SOLVER.strict
     alert: float | None = None
     break_velocity: float | None = None
     vscale: float | None = None
     extrapolate: float = 1.0
-    relax: float = 1.0
-    order: str = "interleaved"
-    accel: str = "none"
+    relax: float = SCENE_SOLVER.relax
+    order: str = SCENE_SOLVER.order
+    accel: str = SCENE_SOLVER.accel
 
     def validate(self):
-        _finite_number("solver.dt", self.dt, lo=0.0, lo_open=True)
-        _finite_number("solver.theta", self.theta, lo=0.0, hi=1.0, lo_open=True)
-        _finite_number("solver.tol", self.tol, lo=0.0, hi=0.5, lo_open=True)  # a relative change: >= 1 stops at once
-        _require(isinstance(self.max_sweeps, (int, np.integer)) and self.max_sweeps >= 1, f"solver.max_sweeps must be an integer >= 1, got {self.max_sweeps!r}")
-        _require(isinstance(self.check_every, (int, np.integer)) and self.check_every >= 1, f"solver.check_every must be an integer >= 1, got {self.check_every!r}")
-        _require(self.norm in ("bound", "quad"), f"solver.norm must be 'bound' or 'quad', got {self.norm!r}")
-        _finite_number("solver.alert", self.alert, lo=0.0, lo_open=True, allow_none=True)
-        _finite_number("solver.break_velocity", self.break_velocity, lo=0.0, lo_open=True, allow_none=True)
-        _finite_number("solver.vscale", self.vscale, lo=0.0, lo_open=True, allow_none=True)
-        _finite_number("solver.extrapolate", self.extrapolate, lo=0.0, hi=1.0)
-        _finite_number("solver.relax", self.relax, lo=0.0, hi=1.99, lo_open=True)
-        _require(self.order in ("interleaved", "sorted"), f"solver.order must be 'interleaved' or 'sorted', got {self.order!r}")
-        _require(self.accel in ("none", "nncg"), f"solver.accel must be 'none' or 'nncg', got {self.accel!r}")
+        check(self, SOLVER, "solver.")
 
 
 @dataclass

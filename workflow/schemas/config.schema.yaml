@@ -55,41 +55,42 @@ $defs:
       limit: {type: boolean}
       timeout: {type: number, exclusiveMinimum: 0}
   crush:
+    # bcm.params.crush_schema(), the ranges of bcm.params.CRUSH (tests/test_params_one_source.py)
     description: fields of bcm.brazilian.CrushParams (snapshots is set by the workflow)
     type: object
     additionalProperties: false
     properties:
-      sigma_c: {$ref: "#/$defs/pos"}
+      sigma_c: {type: number, exclusiveMinimum: 0}
       mu_s: {type: number, minimum: 0}
-      platen_friction: {type: number, minimum: 0}
       bond_law: {enum: [side-plastic, side-brittle, point, point-plastic]}
-      density: {$ref: "#/$defs/pos"}
+      platen_friction: {type: number, minimum: 0}
+      density: {type: number, exclusiveMinimum: 0}
       loading: {enum: [spring, velocity]}
       load_step: {type: number, exclusiveMinimum: 0, maximum: 0.5}
       strain_step: {type: number, exclusiveMinimum: 0, maximum: 0.01}
       spring_period: {type: number, minimum: 2}
-      platen_mass_ratio: {$ref: "#/$defs/pos"}
-      dt: {oneOf: [{type: "null"}, {$ref: "#/$defs/pos"}]}
-      dt_factor: {$ref: "#/$defs/pos"}
+      platen_mass_ratio: {type: number, exclusiveMinimum: 0}
+      dt: {oneOf: [{type: "null"}, {type: number, exclusiveMinimum: 0}]}
+      dt_factor: {type: number, exclusiveMinimum: 0}
       break_velocity_factor: {type: number, exclusiveMinimum: 0, maximum: 1}
       tol: {type: number, exclusiveMinimum: 0, maximum: 0.5}
-      norm: {enum: [quad, bound]}
+      norm: {enum: [bound, quad]}
       relax: {type: number, exclusiveMinimum: 0, maximum: 1.99}
-      order: {enum: [interleaved, sorted]}
+      order: {enum: [interleaved, storage]}
       accel: {enum: [none, nncg]}
       max_sweeps: {type: integer, minimum: 1}
       check_every: {type: integer, minimum: 1}
       strict: {type: boolean}
-      alert_factor: {$ref: "#/$defs/pos"}
+      alert_factor: {type: number, exclusiveMinimum: 0}
       stop_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       fracture_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.5}
-      full_curve: {type: boolean}
-      max_strain: {$ref: "#/$defs/pos"}
-      max_stress_ratio: {$ref: "#/$defs/pos"}
-      max_steps: {type: integer, minimum: 1}
       post_peak_sweeps: {oneOf: [{type: "null"}, {type: integer, minimum: 1}]}
       post_peak_drop: {type: number, minimum: 0, maximum: 0.5}
       post_peak_start: {enum: [below_peak, break]}
+      full_curve: {type: boolean}
+      max_strain: {type: number, exclusiveMinimum: 0}
+      max_stress_ratio: {type: number, exclusiveMinimum: 0}
+      max_steps: {type: integer, minimum: 1}
 properties:
   benchmarks:
     type: object
