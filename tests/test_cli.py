@@ -4,6 +4,8 @@ Crushes use a tiny disk (12 cells, lam 0.5, coarse load step and tolerance):
 about half a second each once Numba's cache is warm.
 """
 
+import argparse
+import ast
 import dataclasses
 import json
 import math
@@ -21,8 +23,9 @@ import bcm
 import bcm.brazilian
 import bcm.tessellation
 from bcm.brazilian import CrushParams
-from bcm.cli import flag_of, main
+from bcm.cli import build_parser, flag_of, main
 from bcm.io import load_tessellation
+from bcm.params import CRUSH
 from bcm.simulation import SimulationError
 
 TESS = ["--nv", "12", "--lam", "0.5", "--seed", "3"]
@@ -157,6 +160,71 @@ def test_every_crush_param_has_a_flag(capsys):
     for f in dataclasses.fields(CrushParams):
         assert flag_of(f.name) in out, f.name
     assert "--mu" in out and "--tessellation" in out and "--plot" in out and "--quiet" in out
+
+
+def _options(command):
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {a.dest: a for a in sub.choices[command]._actions}
+
+
+def test_crush_flags_take_choices_and_defaults_from_the_table():
+    actions = _options("crush")
+    for f in dataclasses.fields(CrushParams):
+        spec, action = CRUSH[f.name], actions[f.name]
+        assert action.choices == spec.choices, f.name  # every enumerated flag: argparse checks it
+        if spec.choices is None and spec.bounds():
+            assert spec.bounds() in action.help, f.name
+    limit = _options("limit")
+    for name in ("sigma_c", "mu_s", "platen_friction"):
+        assert f"default: {getattr(CrushParams, name):g}" in limit[name].help, name
+
+
+@pytest.mark.parametrize("flag, valid", [("--order", "'interleaved', 'storage'"), ("--accel", "'none', 'nncg'"),
+                                         ("--norm", "'bound', 'quad'")])
+def test_bad_enumerated_flag_is_a_usage_error_naming_the_valid_values(tmp_path, capsys, monkeypatch, flag, valid):
+    def forbidden(*args, **kwargs):
+        raise AssertionError("computation started despite bad input")
+
+    monkeypatch.setattr(bcm.tessellation, "generate", forbidden)
+    code, out, err = _run(capsys, "crush", *TESS, flag, "sorted", "--out", tmp_path / "o")
+    assert code == 2 and out == "" and err.startswith("usage: bcm crush")
+    assert f"error: argument {flag}: invalid choice: 'sorted' (choose from {valid})" in err
+
+
+def test_post_peak_sweeps_flag_takes_auto(tmp_path, monkeypatch):
+    seen = {}
+
+    def fake_crush(tess, params, progress=False):
+        seen["params"] = params
+        raise SimulationError("stop here")
+
+    monkeypatch.setattr(bcm.brazilian, "crush", fake_crush)
+    for text, value in (("auto", None), ("2e3", 2000)):
+        assert main(["crush", *TESS, "--post-peak-sweeps", text, "--quiet", "--out", str(tmp_path / "o")]) == 1
+        assert seen["params"].post_peak_sweeps == value
+
+
+def test_limit_rejects_a_bad_material_naming_the_flag(tmp_path, capsys, monkeypatch):
+    def forbidden(*args, **kwargs):
+        raise AssertionError("computation started despite bad input")
+
+    monkeypatch.setattr(bcm.tessellation, "generate", forbidden)
+    for argv, message in ((["--mu-s", "-1"], "mu_s must be >= 0, got -1.0 (--mu-s)"),
+                          (["--sigma-c", "0"], "sigma_c must be > 0, got 0.0 (--sigma-c)")):
+        code, out, err = _run(capsys, "limit", *TESS, *argv, "--out", tmp_path / "o")
+        assert code == 2 and out == "" and err == f"bcm: error: {message}\n"
+    code, _, err = _run(capsys, "limit", "--lam", "0.5")
+    assert code == 2 and "give exactly one of --nv and --d0 (or --tessellation FILE)" in err
+
+
+def test_commands_share_only_public_names():
+    """bcm.cli and bcm.cli_limit import nothing private: what they share is in bcm.cli_common."""
+    for module in ("cli", "cli_limit", "cli_common"):
+        tree = ast.parse((Path(bcm.__file__).parent / f"{module}.py").read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level == 1 and (node.module or "").startswith("cli"):
+                assert module == "cli" or node.module != "cli", (module, node.module)  # no cycle
+                assert not any(a.name.startswith("_") for a in node.names), (module, node.module)
 
 
 @pytest.mark.parametrize("command, units", [
