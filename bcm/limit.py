@@ -1,13 +1,14 @@
-"""Rigid-block limit analysis of a bonded-cell disk between platens (lower bound).
+"""Rigid-block limit analysis of a bonded-cell disk between platens: an upper bound on σp.
 
-Any quasi-static contact-dynamics state is statically admissible: every cell
-is in equilibrium and every interface force satisfies its yield conditions.
-So the platen force of a converged CD crush can never exceed the largest
-force among *all* statically admissible states — the limit load of this
-linear program (Livesley's formulation), solved with HiGHS (interior point
-with crossover by default: on a bounded n_v = 1000 disk it is ~8-10x faster
-than the dual simplex, ~4 s against ~36 s, and reaches the same optimum; an
-unbounded LP takes as long either way):
+The linear program (Livesley's formulation) maximises the platen force over all statically
+admissible force states: every cell is in equilibrium and every interface force satisfies its
+yield conditions. Any quasi-static contact-dynamics state is one of them, so the platen force of a
+converged CD crush never exceeds the LP's optimum: σp ≤ σ_LP = F_LP / d. (In plasticity's terms
+each admissible state is a lower bound on the collapse load, the static theorem, and the LP's
+optimum, the largest of them, is that collapse load; against the CD peak it is an upper bound.)
+Solved with HiGHS, interior point with crossover by default: on a bounded n_v = 1000 disk ~8-10x
+faster than the dual simplex, ~4 s against ~36 s, same optimum; an unbounded LP takes as long
+either way (docs/performance.md#the-lp-method).
 
 maximise F subject to
 * equilibrium of each cell (Σ f_x = Σ f_y = 0, Σ moments about the centroid = 0);
@@ -18,10 +19,10 @@ maximise F subject to
   |t| <= μ_platen n;
 * the top platen's total normal force equals F.
 
-With associated (cone-shaped) yield conditions the LP is the exact
-rigid-plastic collapse load; the CD model's non-associated friction and
-brittle bond loss can only lower the peak, so σp ≤ σ_LP. At high μs the LP is
-often unbounded (frictional struts can carry any load); that is reported.
+With associated (cone-shaped) yield conditions the LP's optimum is the exact rigid-plastic
+collapse load; the CD model's non-associated friction and brittle bond loss can only lower the
+peak, so σp ≤ σ_LP. At high μs the LP is often unbounded (frictional struts can carry any load);
+that is reported.
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ LP_METHODS = ("highs-ipm", "highs-ds", "highs")
 
 def limit_load(tess, sigma_c: float, mu_s: float, platen_friction: float, intact=None,
                method: str = "highs-ipm") -> LimitResult:
-    """Limit platen force of ``tess``.
+    """Limit platen force of ``tess``: the largest over the statically admissible force states, an
+    upper bound on the platen force of any quasi-static crush of it (module docstring).
 
     ``method``: the HiGHS algorithm (one of ``LP_METHODS``; ``"highs-ds"`` is the
     dual simplex, ``"highs"`` lets HiGHS choose; on these disks it takes as long as the dual simplex).
