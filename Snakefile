@@ -45,11 +45,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/readings.smk"
 include: "workflow/rules/cache_check.smk"
-
-
-if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "accuracy.smk")):
-
-    include: "workflow/rules/accuracy.smk"
+include: "workflow/rules/accuracy.smk"
 
 
 localrules:

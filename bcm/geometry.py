@@ -87,11 +87,3 @@ def is_convex_ccw(vertices: np.ndarray, tol: float = 1e-9) -> bool:
         return False
     area, _, _ = polygon_area_centroid(np.ascontiguousarray(v))
     return area > 0 and convexity_defect(v) >= -tol
-
-
-@njit(cache=True)
-def rotate(x, y, angle):
-    """Rotate vector (x, y) by ``angle`` (rad, CCW)."""
-    c = np.cos(angle)
-    s = np.sin(angle)
-    return c * x - s * y, s * x + c * y

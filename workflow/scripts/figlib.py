@@ -12,7 +12,6 @@ Statistics (physics-pitfalls §8):
 """
 import math
 import os
-import sys
 
 import matplotlib
 
@@ -50,19 +49,8 @@ def save(fig, snakemake):
     plt.close(fig)
 
 
-def log(snakemake):
-    f = open(snakemake.log[0], "w")
-    sys.stdout = f
-    return f
-
-
 def failed(df):
     return df["status"] == "failed"
-
-
-def censor_stress(df):
-    """Right-censoring stress of each run: the largest sigma_F reached (= sigma_p column)."""
-    return df["sigma_p"].to_numpy(float)
 
 
 # ---------------------------------------------------------------- Weibull
