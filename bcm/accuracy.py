@@ -1,9 +1,8 @@
 """Accuracy instruments: work–precision sweeps, stability cases, checks against the limit load.
 
 Everything here drives the public engine (:func:`bcm.brazilian.crush`,
-:func:`bcm.limit.limit_load`); the only extra access is :class:`Probe`, which
-wraps :meth:`bcm.simulation.Simulation.step` for the duration of a ``with``
-block to record, after every step, what the crush summary does not hold:
+:func:`bcm.limit.limit_load`); :class:`Probe`, the crush's observer, records
+after every step what the crush summary does not hold:
 
 * the largest overlap of a *non-bonded* contact (``-gap`` of contact
   elements whose ``bond_of < 0``, evaluated at the predicted configuration
@@ -13,9 +12,9 @@ block to record, after every step, what the crush summary does not hold:
   spring, not from the work done on the disk);
 * whether every position/velocity is finite.
 
-It can also break bonds before the first step (``pre_broken``): the bond is
-marked broken exactly as the engine does when a side fails (the two cells then
-meet through detected contacts), which is the faithful "pre-broken bond" case.
+It can also break bonds before the first step (``pre_broken``) through the engine's
+own :meth:`~bcm.simulation.Simulation.break_bonds` (the two cells then meet through
+detected contacts): the faithful "pre-broken bond" case.
 
 Error measures against a reference crush of the same disk (same loading mode):
 
@@ -36,7 +35,6 @@ otherwise they are NaN and ``curve_comparable`` is False.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import math
 import time
@@ -47,7 +45,6 @@ import pandas as pd
 
 from .brazilian import CrushParams, crush
 from .limit import limit_load
-from .simulation import Simulation
 from .tessellation import generate
 
 # ---------------------------------------------------------------- disks
@@ -105,50 +102,25 @@ def central_side(tess) -> int:
 # ---------------------------------------------------------------- probe
 
 class Probe:
-    """Context manager recording overlap, cell kinetic energy and finiteness after every step.
-
-    Patches ``Simulation.step`` for the duration of the block (single-threaded
-    use). ``pre_broken``: bond indices (``tess.sides`` rows) broken before step 1.
-    """
+    """Crush observer (:func:`bcm.brazilian.crush`'s ``observer``) recording overlap, cell kinetic
+    energy and finiteness after every step. ``pre_broken``: bond indices (``tess.sides`` rows)
+    broken before step 1, with :meth:`bcm.simulation.Simulation.break_bonds`."""
 
     def __init__(self, pre_broken=()):
         self.pre_broken = [int(b) for b in pre_broken]
-        self.reset()
-
-    def reset(self):
         self.max_overlap = []  # m, per step
         self.ke_cells = []  # J/m, per step
         self.finite = True
-        self.d0 = None
 
-    def __enter__(self):
-        self._orig = Simulation.step
-        probe = self
+    def start(self, sim):
+        if self.pre_broken:
+            sim.break_bonds(self.pre_broken)
 
-        def step(sim):
-            if sim.step_index == 0 and probe.pre_broken:
-                idx = np.asarray(probe.pre_broken, dtype=np.int64)
-                sim.bond_intact[idx] = False
-                sim.bond_r[idx] = 0.0
-                sim.bond_dr[idx] = 0.0
-                sim.n_components = sim._components()
-                sim.detect_polygons = True
-            info = probe._orig(sim)
-            probe.max_overlap.append(sim.max_overlap())
-            cells = np.asarray(sim.polys)
-            im = sim.inv_m0[cells]
-            m = np.where(im > 0, 1.0 / np.where(im > 0, im, 1.0), 0.0)
-            probe.ke_cells.append(0.5 * float(np.sum(m * sim.vel[cells] ** 2)))
-            if not (np.all(np.isfinite(sim.pos)) and np.all(np.isfinite(sim.vel))):
-                probe.finite = False
-            return info
-
-        Simulation.step = step
-        return self
-
-    def __exit__(self, *exc):
-        Simulation.step = self._orig
-        return False
+    def after_step(self, sim, info):
+        self.max_overlap.append(sim.max_overlap())
+        self.ke_cells.append(sim.kinetic_energy(sim.polys))
+        if not (np.all(np.isfinite(sim.pos)) and np.all(np.isfinite(sim.vel))):
+            self.finite = False
 
 
 # ---------------------------------------------------------------- one crush, measured
@@ -201,8 +173,7 @@ def measure_crush(tess, params: CrushParams, *, repeats: int = 1, pre_broken=(),
     probe = None
     for _ in range(max(1, int(repeats))):
         probe = Probe(pre_broken)
-        with probe:
-            res = crush(tess, params)
+        res = crush(tess, params, observer=probe)
         walls.append(res.summary["wall_time"])
     s = res.summary
     ser = res.series

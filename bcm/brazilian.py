@@ -35,7 +35,9 @@ to and including that step (the bonds that split it broke at its end, so its
 force was carried intact). Detached rim cells and small chips are not a
 fracture. The load the fragments carry afterwards is reported apart
 (``sigma_after_fracture_max_over_sigma_c``); a run stops once σ_F falls below
-``stop_fraction`` · σp after a split, or once the fractured disk's jammed
+``stop_fraction`` · σp after its bond graph split (a disk can also crumble into
+pieces smaller than ``fracture_fraction`` without a fracture step; it has failed
+too), or once the fractured disk's jammed
 fragments carry σp again (``rubble_carried_peak``). A run that never fractures
 reports the largest σ_F it reached, with its status (``no_failure`` etc.).
 
@@ -276,7 +278,6 @@ class _RunState:
     """What the crush loop accumulates (copied with the simulation at a checkpoint)."""
 
     y_top0: float
-    ncomp_prev: int
     rows: list = field(default_factory=list)
     peak: float = -np.inf
     peak_step: int = -1
@@ -297,15 +298,25 @@ def large_fragments(sim: Simulation, fraction: float) -> int:
     return int(np.sum(counts >= fraction * len(sim.polys)))
 
 
-def crush(tess, params: CrushParams | None = None, *, progress: bool = False) -> CrushResult:
-    """Run a Brazilian test on ``tess``. Returns series, summary, network and bond table."""
+def crush(tess, params: CrushParams | None = None, *, progress: bool = False, observer=None) -> CrushResult:
+    """Run a Brazilian test on ``tess``. Returns series, summary, network and bond table.
+
+    ``observer`` (study code): an object whose ``start(sim)``, if it has one, is called once
+    before the first step (it may break bonds with :meth:`Simulation.break_bonds`), and whose
+    ``after_step(sim, info)``, if it has one, after every step solved (rewound ones included),
+    with the :class:`~bcm.simulation.StepInfo`; it reads the simulation and must not change it.
+    """
     params = params or CrushParams()
     scene, k = build(tess, params)
     sim = scene.compile()
+    on_start = getattr(observer, "start", None)
+    on_step = getattr(observer, "after_step", None)
+    if on_start is not None:
+        on_start(sim)
     d, S, dt = k["d"], k["S"], k["dt"]
     sc = params.sigma_c
     top, bottom = sim.walls[1], sim.walls[0]
-    st = _RunState(y_top0=float(sim.pos[top, 1]), ncomp_prev=sim.n_components)
+    st = _RunState(y_top0=float(sim.pos[top, 1]))
     status = "max_steps"
     t_start = time.perf_counter()
     cpu_start = time.process_time()  # this process's CPU time: the cost, whatever else runs on the cores
@@ -314,9 +325,13 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     cap_allowed = params.post_peak_sweeps is not None
     rearm_above = -np.inf  # after a rewind a break starts the cap only past a new peak above this
     rewinds = 0
+    all_sweeps = 0  # of every step solved, the capped steps a rewind throws away included
     while len(st.rows) < params.max_steps:
         y_before = float(sim.pos[top, 1])
         info = sim.step()
+        all_sweeps += info.sweeps
+        if on_step is not None:
+            on_step(sim, info)
         f_top = -sim.wall_force(top)[1]  # compressive force pushed down on the disk
         f_bot = sim.wall_force(bottom)[1]
         F = 0.5 * (f_top + f_bot)
@@ -347,32 +362,33 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
             wall_time=info.wall_time,
         )
         st.rows.append(row)
-        if params.snapshots:
-            if sim.n_components > 1 and st.ncomp_prev == 1 and st.snap_pre is None and st.snap_prev is not None:
-                st.snap_pre = st.snap_prev
-            st.snap_prev = _snapshot(sim, "pre_rupture", info.step)
+        snap = _snapshot(sim, "pre_rupture", info.step) if params.snapshots else None
         if st.fracture_step < 0:
             if F / d > st.peak:
                 st.peak, st.peak_step = F / d, info.step
                 if params.snapshots:
-                    st.snap_peak = st.snap_prev.assign(snapshot="peak")
+                    st.snap_peak = snap.assign(snapshot="peak")
             if sim.n_components > 1 and large_fragments(sim, params.fracture_fraction) >= 2:
                 st.fracture_step = info.step
+                st.snap_pre = st.snap_prev  # the last state before the fracture (a chip is none)
         else:
             st.after_fracture_max = max(st.after_fracture_max, F / d)
-        st.ncomp_prev = sim.n_components
+        st.snap_prev = snap
         bar.show(
             f"step {info.step:6d}  eps={row['strain']:.3e}  sigma/sigma_c={F / d / sc:7.4f}  peak={st.peak / sc:7.4f}  "
             f"sweeps={info.sweeps:5d}  broken={row['broken']}" + ("  (post-peak cap)" if capped_from is not None else "")
         )
-        if not params.full_curve and sim.n_components > 1 and F / d < params.stop_fraction * st.peak:
+        # failed: the bond graph has split and the load has fallen; a disk may crumble into small
+        # pieces without ever holding two large fragments (no fracture step), and has failed too
+        dropped_apart = sim.n_components > 1 and F / d < params.stop_fraction * st.peak
+        if not params.full_curve and dropped_apart:
             status = "failed"
             break
         if not params.full_curve and st.fracture_step >= 0 and st.after_fracture_max >= st.peak:
             status = "failed"  # fractured, and the jammed fragments carry the peak load again
             break
         if row["strain"] >= params.max_strain:
-            status = "failed" if sim.n_components > 1 else "max_strain"
+            status = "failed" if st.fracture_step >= 0 or dropped_apart else "max_strain"
             break
         if params.loading == "spring" and f_spring / d > params.max_stress_ratio * sc:
             status = "no_failure"
@@ -383,12 +399,12 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
         broke = params.post_peak_start == "break" and info.n_broken_now > 0 and st.peak > rearm_above
         if cap_allowed and capped_from is None and (dropped or broke):
             capped_from = (copy.deepcopy(sim), st.copy())
-            sim.s.max_sweeps = min(params.post_peak_sweeps, params.max_sweeps)
+            sim.s = sim.s.replace(max_sweeps=min(params.post_peak_sweeps, params.max_sweeps))
     bar.close()
     wall = time.perf_counter() - t_start
     cpu = time.process_time() - cpu_start
     series = pd.DataFrame(st.rows)
-    summary = _summary(tess, params, k, sim, series, st.peak_step, st.fracture_step, status, wall, cpu)
+    summary = _summary(tess, params, k, sim, series, st.peak_step, st.fracture_step, status, wall, cpu, all_sweeps)
     summary["post_peak_capped_steps"] = int(series.capped.sum()) if len(series) else 0
     summary["fractured"] = st.fracture_step >= 0
     summary["fracture_step"] = int(st.fracture_step)
@@ -397,13 +413,15 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False) ->
     summary["post_peak_rewinds"] = rewinds
     network = None
     if params.snapshots:
+        if st.snap_pre is None and status == "failed" and st.snap_peak is not None:
+            st.snap_pre = st.snap_peak.assign(snapshot="pre_rupture")  # crumbled: the peak is its last whole state
         parts = [x for x in (st.snap_peak, st.snap_pre) if x is not None]
         network = pd.concat(parts, ignore_index=True) if parts else None
     bonds = sim.bond_table().rename(columns={"body_a": "cell_i", "body_b": "cell_j"})
     return CrushResult(series, summary, network, bonds)
 
 
-def _summary(tess, params, k, sim, series, peak_step, fracture_step, status, wall, cpu):
+def _summary(tess, params, k, sim, series, peak_step, fracture_step, status, wall, cpu, all_sweeps):
     import numba
 
     pre = series[series.step <= peak_step] if peak_step >= 0 else series
@@ -426,12 +444,14 @@ def _summary(tess, params, k, sim, series, peak_step, fracture_step, status, wal
         n_steps=int(len(series)),
         bonds=int(sim.n_bonds),
         broken_bonds=int(np.sum(~sim.bond_intact)),
-        broken_bonds_at_peak=int(peak.broken) if peak is not None else 0,
+        # broken before the peak step's load was carried (its own breaks come from its end velocities)
+        broken_bonds_at_peak=int(peak.broken - peak.broken_now) if peak is not None else 0,
         fragments=int(sim.fragments()),
         fragments_2plus_cells=int(sim.fragments(min_cells=2)),
         nonconverged_steps=int((~series.converged).sum()),
         nonconverged_steps_to_peak=int((~pre.converged).sum()),
-        total_sweeps=int(series.sweeps.sum()),
+        total_sweeps=int(all_sweeps),  # every step solved, the rewound capped steps included
+        rewound_sweeps=int(all_sweeps - series.sweeps.sum()),
         max_sweeps_in_a_step=int(series.sweeps.max()),
         max_error_estimate_to_peak=float(pre.error_estimate.replace(np.inf, np.nan).max()) if len(pre) else float("nan"),
         error_estimate_at_peak=float(peak.error_estimate) if peak is not None else float("nan"),

@@ -417,14 +417,36 @@ class Scene:
 
 
 class _Resolved:
-    """Solver settings with the automatic defaults filled in."""
+    """Solver settings with the automatic defaults filled in; read-only, so a run changes a
+    setting only by replacing the whole object (:meth:`replace`), which a checkpoint copy keeps."""
 
     def __init__(self, s: SolverSettings, **kw):
-        self.__dict__.update({k: getattr(s, k) for k in SolverSettings.__dataclass_fields__})
-        self.__dict__.update(kw)
+        values = {k: getattr(s, k) for k in SolverSettings.__dataclass_fields__}
+        values.update(kw)
+        object.__setattr__(self, "_values", values)
+
+    def __getattr__(self, name):
+        if name == "_values":  # not set yet (unpickling)
+            raise AttributeError(name)
+        try:
+            return self._values[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"solver settings are read-only: use .replace({name}=...)")
+
+    def __deepcopy__(self, memo):
+        return self  # immutable
+
+    def replace(self, **kw) -> "_Resolved":
+        """A copy with the given settings changed."""
+        new = object.__new__(_Resolved)
+        object.__setattr__(new, "_values", {**self._values, **kw})
+        return new
 
     def as_dict(self):
-        return dict(self.__dict__)
+        return dict(self._values)
 
 
 def shared_sides(polygons, tol: float):

@@ -161,6 +161,7 @@ def apply_all(ne, ea, eb, J, r, vel, inv_m):
 
 
 LAW_PLASTIC, LAW_BRITTLE, LAW_POINT, LAW_POINT_PLASTIC = 0, 1, 2, 3
+BREAK_TENSION, BREAK_SHEAR, BREAK_IMPOSED = 1, 2, 3  # bond_break_mode (0: intact)
 LAW_CODES = {"side-plastic": LAW_PLASTIC, "side-brittle": LAW_BRITTLE, "point": LAW_POINT,
              "point-plastic": LAW_POINT_PLASTIC}
 
@@ -211,17 +212,75 @@ class StepInfo:
     wall_time: float
 
 
+# The compiled scene, as :meth:`bcm.scenes.Scene.compile` hands it over: name -> what it holds
+# (SI units; nb bodies = polygons then walls, nbond bond units, nside bonded sides).
+SCENE_FIELDS = {
+    # bodies
+    "pos": "(nb, 2) centroid position, m",
+    "ang": "(nb,) rotation from the reference orientation, rad (counter-clockwise)",
+    "vel": "(nb, 3) velocity (vx, vy m/s; omega rad/s)",
+    "inv_m0": "(nb, 3) inverse mass and inverse moment of inertia per unit depth (0: not free)",
+    "mass": "(nb,) mass per unit depth, kg/m",
+    "imposed": "(nb, 3) bool: velocity imposed on this degree of freedom",
+    "v_imposed": "(nb, 3) the imposed velocities",
+    "f_ext": "(nb, 3) external force and torque per unit depth, N/m and N",
+    "lverts": "(total vertices, 2) polygon vertices about their centroid, m (CCW)",
+    "vstart": "(nb + 1,) CSR start of each body's vertices in lverts (walls: none)",
+    "radius": "(nb,) bounding radius about the centroid, m (walls 0)",
+    "polys": "(npoly,) body indices of the polygons",
+    "walls": "(nwall,) body indices of the walls",
+    "is_wall": "(nb,) bool",
+    "wall_normal": "(nb, 2) a wall's unit normal (into the half-plane the polygons are in)",
+    "wall_mu": "(nb,) a wall's friction coefficient",
+    "size": "median polygon size, m (sets the automatic alert distance)",
+    # material and bonds
+    "mu_s": "friction of bonded and broken sides",
+    "sigma_c": "tensile strength of a side, Pa",
+    "bond_law": "one of bcm.scenes.BOND_LAWS",
+    "n_bonds": "number of bond units (sides; under a point law two per side)",
+    "n_sides": "number of bonded sides",
+    "bond_npts": "(nbond,) contact points of a unit: 2 (a side) or 1 (a point)",
+    "bond_side": "(nbond,) the side a unit belongs to",
+    "bond_a": "(nbond,) first body", "bond_b": "(nbond,) second body",
+    "bond_la": "(nbond, 2, 2) the unit's two points in body a's frame, m",
+    "bond_lb": "(nbond, 2, 2) the same points in body b's frame, m",
+    "bond_ln": "(nbond, 2) the side's unit normal at rest, from a into b",
+    "bond_length": "(nbond,) side length L, m",
+    "bond_fc": "(nbond,) tensile threshold per point f_c = σc L / 2, N/m",
+    # detection
+    "adj_start": "(nb + 1,) CSR start of each body's bonded neighbours",
+    "adj_body": "(2 nside,) bonded neighbour", "adj_bond": "(2 nside,) the side bonding them",
+    "always_detect": "bool: polygon-polygon detection from the first step",
+    # loading springs (one row per spring-driven degree of freedom)
+    "sp_body": "(nsp,) body", "sp_dof": "(nsp,) degree of freedom (0 x, 1 y, 2 rotation)",
+    "sp_k": "(nsp,) stiffness per unit depth, N/m²", "sp_x0": "(nsp,) driver position at t = 0",
+    "sp_v": "(nsp,) driver velocity",
+}
+
+
 class Simulation:
     """A compiled scene advanced by Moreau–Jean steps.
 
     Built by :meth:`bcm.scenes.Scene.compile`; holds plain NumPy arrays
-    (structure of arrays) that the Numba kernels update in place.
+    (structure of arrays) that the Numba kernels update in place: the scene's
+    (:data:`SCENE_FIELDS`), the bond state (``bond_intact``, ``side_intact``,
+    ``bond_break_step``, ``bond_break_mode``, warm-start ``bond_r``/``bond_dr``) and the
+    last step's contact elements (``ne`` rows of ``ea``, ``eb``, ``npts``, ``J``, ``r``,
+    ``coh`` (the cohesion impulse f_c h of a bonded point, N·s/m), ``mu``, ``gap``,
+    ``pts``, ``key``, ``bond_of``) at its predicted configuration ``pos_m``, ``ang_m``.
+    ``s``: the resolved solver settings, read-only.
     """
 
     def __init__(self, arrays: dict, settings):
+        missing = sorted(set(SCENE_FIELDS) - set(arrays))
+        unknown = sorted(set(arrays) - set(SCENE_FIELDS))
+        if missing or unknown:
+            raise TypeError(f"compiled scene: missing fields {missing}, unknown fields {unknown} (SCENE_FIELDS)")
         self.s = settings
-        for name, value in arrays.items():
-            setattr(self, name, value)
+        for name in SCENE_FIELDS:
+            setattr(self, name, arrays[name])
+        self.pos_m, self.ang_m = self.pos.copy(), self.ang.copy()
+        self.n_bond_elements = 0
         nb = self.pos.shape[0]
         self.nb = nb
         self.t = 0.0
@@ -365,7 +424,7 @@ class Simulation:
         unpacked element data no longer fit in cache (README, Speed)."""
         s = self.s
         args = (s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax, 1 if s.accel == "nncg" else 0)
-        if s.order == "sorted":  # already sequential: sweep in storage order
+        if s.order == "storage":  # already sequential: sweep in the order the elements are built
             return nlgs(ne, None, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu,
                         self.r, vel, self.inv_m, *args)
         o = self.order[:ne]
@@ -414,16 +473,7 @@ class Simulation:
         nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh, self.mu, self.bond_of, vel,
                              s.break_velocity, self.law_code, out_b, out_m)
         if nbrk:
-            idx = out_b[:nbrk]
-            self.bond_intact[idx] = False
-            if self.point_units:
-                self.side_intact[:] = self.bond_intact.reshape(-1, 2).any(axis=1)
-            self.bond_break_step[idx] = self.step_index
-            self.bond_break_mode[idx] = out_m[:nbrk]
-            self.bond_r[idx] = 0.0
-            self.bond_dr[idx] = 0.0
-            self.n_components = self._components()
-            self.detect_polygons = True
+            self.break_bonds(out_b[:nbrk], out_m[:nbrk])
         # positions
         self.pos += h * ((1.0 - th) * v_old[:, :2] + th * vel[:, :2])
         self.ang += h * ((1.0 - th) * v_old[:, 2] + th * vel[:, 2])
@@ -433,6 +483,24 @@ class Simulation:
         info = StepInfo(self.step_index, int(sweeps), float(Q), float(err), bool(conv), ne, int(nbrk), time.perf_counter() - t0)
         self.step_index += 1
         return info
+
+    def break_bonds(self, bonds, modes=None):
+        """Take the cohesion of bond units ``bonds`` (indices into the bond table) for good.
+
+        The one way a bond is broken: the breaking rules call it at the end of a step, and study
+        code may call it between steps (a pre-broken bond: before the first). ``modes``: per
+        bond 1 tension, 2 shear; default 3, imposed. Recorded with the current step index (the
+        step that breaks them, or the next one to run)."""
+        idx = np.asarray(bonds, dtype=np.int64)
+        self.bond_intact[idx] = False
+        if self.point_units:
+            self.side_intact[:] = self.bond_intact.reshape(-1, 2).any(axis=1)
+        self.bond_break_step[idx] = self.step_index
+        self.bond_break_mode[idx] = BREAK_IMPOSED if modes is None else modes
+        self.bond_r[idx] = 0.0
+        self.bond_dr[idx] = 0.0
+        self.n_components = self._components()
+        self.detect_polygons = True
 
     # -- observables ----------------------------------------------------
     def element_impulses(self):
@@ -457,13 +525,13 @@ class Simulation:
     def bond_table(self):
         """One row per bond unit (a side; under the point law an end point of a side): its side,
         point (-1: the whole side), bodies, side length, intact, break step and mode ("",
-        "tension", "shear")."""
+        "tension", "shear", "imposed": by :meth:`break_bonds` from outside the step)."""
         point = np.tile([0, 1], self.n_sides) if self.point_units else np.full(self.n_bonds, -1)
         return pd.DataFrame(
             dict(bond=np.arange(self.n_bonds), side=self.bond_side, point=point, body_a=self.bond_a, body_b=self.bond_b,
                  length=self.bond_length,
                  intact=self.bond_intact, break_step=self.bond_break_step,
-                 break_mode=np.array(["", "tension", "shear"])[self.bond_break_mode])
+                 break_mode=np.array(["", "tension", "shear", "imposed"])[self.bond_break_mode])
         )
 
     def wall_force(self, w: int) -> np.ndarray:
@@ -480,9 +548,13 @@ class Simulation:
         valid = (np.arange(2)[None, :] < self.npts[:ne, None]) & (self.bond_of[:ne, None] < 0)
         return max(float(np.max(np.where(valid, -self.gap[:ne], 0.0), initial=0.0)), 0.0)
 
-    def kinetic_energy(self) -> float:
-        m = np.where(self.inv_m0 > 0, 1.0 / np.where(self.inv_m0 > 0, self.inv_m0, 1.0), 0.0)
-        return 0.5 * float(np.sum(m * self.vel**2))
+    def kinetic_energy(self, bodies=None) -> float:
+        """Kinetic energy per unit depth (J/m) of ``bodies`` (default all; imposed or fixed
+        degrees of freedom count for nothing)."""
+        sel = slice(None) if bodies is None else np.asarray(bodies)
+        im = self.inv_m0[sel]
+        m = np.where(im > 0, 1.0 / np.where(im > 0, im, 1.0), 0.0)
+        return 0.5 * float(np.sum(m * self.vel[sel] ** 2))
 
     def fragments(self, min_cells: int = 1) -> int:
         """Number of bonded components (fragments) with at least ``min_cells`` polygons."""

@@ -76,9 +76,8 @@ def test_a_clear_error_is_a_row_not_a_crash():
 def test_pre_broken_bond_is_broken_from_the_first_step():
     tess = make_disk(dict(n_v=30, lam=0.8, seed=1))
     b = central_side(tess)
-    with Probe(pre_broken=[b]):
-        res = crush(tess, CrushParams(mu_s=0.3, max_steps=5))
-    assert not res.bonds.intact[b]
+    res = crush(tess, CrushParams(mu_s=0.3, max_steps=5), observer=Probe(pre_broken=[b]))
+    assert not res.bonds.intact[b] and res.bonds.break_mode[b] == "imposed" and res.bonds.break_step[b] == 0
     assert res.series.broken.iloc[0] >= 1
 
 

@@ -1,4 +1,4 @@
-"""Solver options no other test runs: θ ≠ 1/2, norm="bound", relax ≠ 1, order="sorted" and
+"""Solver options no other test runs: θ ≠ 1/2, norm="bound", relax ≠ 1, order="storage" and
 extrapolate < 1 (bcm.scenes.SolverSettings), their validation, and how the CLI exposes them.
 
 1. Exact scenes (the unit squares of test_analytic: L = 1 m, σc = 100 Pa, dt = 1e-3 s, tol 1e-10)
@@ -7,7 +7,7 @@ extrapolate < 1 (bcm.scenes.SolverSettings), their validation, and how the CLI e
    weight; a block sliding on a floor and a block in free flight follow the θ-method's discrete
    trajectory for a constant acceleration a (below).
 2. The n_v = 30 disk: a crush (μs = 0, load step 0.02 σc) reaches the default's peak under
-   norm="bound", relax and order="sorted"; extrapolate and θ, which CrushParams does not carry,
+   norm="bound", relax and order="storage"; extrapolate and θ, which CrushParams does not carry,
    are run for 15 loading steps of the same disk, where the platen force is known exactly.
 3. Validation (InputError naming the field) and the CLI: ``bcm crush`` flags, ``bcm run`` scene files.
 
@@ -53,7 +53,7 @@ OPTIONS = {
     "relax=0.5": dict(relax=0.5),
     "relax=1.5": dict(relax=1.5),
     "relax=1.9": dict(relax=1.9),
-    "order=sorted": dict(order="sorted"),
+    "order=storage": dict(order="storage"),
     "extrapolate=0": dict(extrapolate=0.0),
     "extrapolate=0.5": dict(extrapolate=0.5),
 }
@@ -243,8 +243,8 @@ def default_crush(disk):
     return crush(disk, CrushParams(**CRUSH))
 
 
-@pytest.mark.parametrize("opt", [dict(norm="bound"), dict(relax=0.7), dict(relax=1.3), dict(order="sorted")],
-                         ids=["norm=bound", "relax=0.7", "relax=1.3", "order=sorted"])
+@pytest.mark.parametrize("opt", [dict(norm="bound"), dict(relax=0.7), dict(relax=1.3), dict(order="storage")],
+                         ids=["norm=bound", "relax=0.7", "relax=1.3", "order=storage"])
 def test_crush_reaches_the_default_peak(disk, default_crush, opt):
     """A full crush (default NNCG-accelerated solver, tol 1e-7) with the option: same peak step and
     σp within 1e-3 of the default's (measured <= 1.0e-5; σp/σc = 1.020 at step 54), failed, no
@@ -337,7 +337,7 @@ def test_disk_extrapolation_saves_sweeps_under_linear_loading(disk_runs):
     ("extrapolate", -0.1, r"solver\.extrapolate must be >= 0 and <= 1"),
     ("extrapolate", 1.5, r"solver\.extrapolate must be >= 0 and <= 1"),
     ("norm", "max", r"solver\.norm must be 'bound' or 'quad', got 'max'"),
-    ("order", "random", r"solver\.order must be 'interleaved' or 'sorted', got 'random'"),
+    ("order", "random", r"solver\.order must be 'interleaved' or 'storage', got 'random'"),
 ])
 def test_out_of_range_option_is_rejected_naming_the_field(field, value, message):
     with pytest.raises(InputError, match=message):
@@ -375,7 +375,7 @@ def _run(capsys, *argv):
 def test_crush_help_lists_the_solver_flags(capsys):
     code, out, _ = _run(capsys, "crush", "--help")
     assert code == 0
-    for flag in ("--norm {bound,quad}", "--relax X", "--order NAME"):
+    for flag in ("--norm {bound,quad}", "--relax X", "--order {interleaved,storage}"):
         assert flag in out, flag
 
 
@@ -383,7 +383,7 @@ def test_crush_help_lists_the_solver_flags(capsys):
     (["--norm", "bound"], "norm", "bound"),
     (["--relax", "0.5"], "relax", 0.5),
     (["--relax", "1.99"], "relax", 1.99),
-    (["--order", "sorted"], "order", "sorted"),
+    (["--order", "storage"], "order", "storage"),
 ])
 def test_crush_flag_reaches_the_params(tmp_path, capsys, monkeypatch, argv, field, value):
     seen = {}
@@ -400,10 +400,10 @@ def test_crush_flag_reaches_the_params(tmp_path, capsys, monkeypatch, argv, fiel
 
 def test_crush_runs_with_the_solver_flags(tmp_path, capsys):
     code, _, err = _run(capsys, "crush", *TESS, "--load-step", "0.02", "--tol", "1e-4", "--norm", "bound",
-                        "--relax", "1.3", "--order", "sorted", "--quiet", "--out", tmp_path / "c")
+                        "--relax", "1.3", "--order", "storage", "--quiet", "--out", tmp_path / "c")
     assert code == 0, err
     s = json.loads((tmp_path / "c" / "summary.json").read_text())
-    assert (s["params"]["norm"], s["params"]["relax"], s["params"]["order"]) == ("bound", 1.3, "sorted")
+    assert (s["params"]["norm"], s["params"]["relax"], s["params"]["order"]) == ("bound", 1.3, "storage")
     assert s["status"] == "failed" and math.isfinite(s["sigma_p"]) and s["sigma_p"] > 0
 
 
@@ -414,7 +414,7 @@ def test_crush_runs_with_the_solver_flags(tmp_path, capsys):
     (["--relax", "-1"], "(--relax)"),
     (["--relax", "nan"], "(--relax)"),
     (["--relax", "fast"], "--relax"),
-    (["--order", "random"], "(--order)"),
+    (["--order", "random"], "--order"),
 ])
 def test_crush_bad_solver_flag_exits_2_naming_it(tmp_path, capsys, monkeypatch, argv, needle):
     def forbidden(*args, **kwargs):
@@ -433,14 +433,14 @@ SLIDE = dict(
     polygons=[SQ.tolist()],
     material=dict(sigma_c=SIGMA_C, mu_s=0.5),
     solver=dict(dt=DT, tol=1e-10, max_sweeps=20000, break_velocity=VBREAK, theta=0.75, extrapolate=0.5,
-                norm="bound", relax=1.3, order="sorted"),
+                norm="bound", relax=1.3, order="storage"),
     walls=[dict(point=[0.0, 0.0], normal=[0.0, 1.0], friction=0.5)],
     bonds="none", gravity=[0.0, -G], velocities={"0": [1.0, 0.0, 0.0]}, steps=50,
 )
 
 
 def test_run_scene_with_every_option_follows_the_theta_trajectory(tmp_path, capsys):
-    """``bcm run`` of the sliding block with θ 0.75, extrapolate 0.5, bound norm, ω 1.3, sorted
+    """``bcm run`` of the sliding block with θ 0.75, extrapolate 0.5, bound norm, ω 1.3, storage
     order: the settings reach the engine (summary) and the block ends on the θ-trajectory
     x = x0 + v0 t - μ g t²/2 - (θ - 1/2) μ g dt t, v = v0 - μ g t (1e-12 m, 1e-10 m/s)."""
     path = tmp_path / "slide.json"
