@@ -28,7 +28,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-KEY_FEATURES = 1024  # room for features (vertex/edge ids) inside one warm-start key
+EDGE_IDS = 64  # edges told apart per polygon in a polygon-polygon key (Voronoi cells have far fewer)
+KEY_FEATURES = 2 * EDGE_IDS * EDGE_IDS  # room for features (vertex/edge ids) inside one warm-start key
 
 
 @njit(cache=True)
@@ -340,9 +341,9 @@ def _collide(a, b, vstart, wv, pos, alert, nb, e, cap, ea, eb, npts, J, gap, pts
         return e
     # Prefer a as reference unless b is clearly better: avoids flip-flopping.
     if sepb > sepa + 1e-9 * (abs(sepa) + alert):
-        ref, inc, rs, rf, is_, if_, edge, flip = b, a, sb, fb, sa, fa, edgb, 1
+        ref, inc, rs, rf, is_, if_, edge = b, a, sb, fb, sa, fa, edgb
     else:
-        ref, inc, rs, rf, is_, if_, edge, flip = a, b, sa, fa, sb, fb, edga, 0
+        ref, inc, rs, rf, is_, if_, edge = a, b, sa, fa, sb, fb, edga
     x1, y1, tx, ty, ln = _edge(wv, rs, rf - rs, edge)
     tx /= ln
     ty /= ln
@@ -393,7 +394,15 @@ def _collide(a, b, vstart, wv, pos, alert, nb, e, cap, ea, eb, npts, J, gap, pts
         cy = qy - 0.5 * g * ny
         lo_b = min(ref, inc)
         hi_b = max(ref, inc)
-        feature = ((flip * 256 + edge) * 2 + p) % KEY_FEATURES
+        # The key names the two faces by body (the lower-numbered body's edge, then the other's)
+        # and the point by its place along the lower body's edge, not by which face is the
+        # reference: two near-parallel faces swap as reference with the sign of their tilt,
+        # and the warm start must still find the same point's impulse. The incident edge runs
+        # against the reference edge, so along the lower body's edge the order of the incident
+        # edge's ends is p when the incident body is the lower one, reversed otherwise.
+        lo_edge, hi_edge = (ie, edge) if inc == lo_b else (edge, ie)
+        along = p if inc == lo_b else 1 - p
+        feature = ((lo_edge % EDGE_IDS) * EDGE_IDS + hi_edge % EDGE_IDS) * 2 + along
         kk = (lo_b * nb + hi_b) * KEY_FEATURES + feature
         _point_element(e, ref, inc, nx, ny, cx, cy, g, pos, ea, eb, npts, J, gap, pts, key, bond_of, kk)
         e += 1

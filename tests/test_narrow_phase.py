@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 
 from bcm.brazilian import CrushParams, build
-from bcm.contacts import KEY_FEATURES
+from bcm.contacts import EDGE_IDS, KEY_FEATURES
 from bcm.scenes import Control, Material, Scene, SolverSettings
 from bcm.solver import interleaved_order
 from bcm.tessellation import generate
@@ -207,9 +207,9 @@ def test_swapping_bodies_swaps_the_reference_face_not_the_contact(case, g, theta
 @pytest.mark.parametrize("theta", (0.0, 0.3, 2.5))
 def test_better_axis_of_body_b_makes_it_the_reference(theta):
     """Vertex on face with the diamond listed first: its own faces separate worse (SAT -0.35 m)
-    than A's top face (g), so A (now body 1) is taken as the reference (the ``flip`` branch,
-    feature bit 512 of the key). The element is the same as with A listed first: ea = A,
-    eb = diamond, same point, normal, gap and Jacobian (1e-12)."""
+    than A's top face (g), so A (now body 1) is taken as the reference. The element is the
+    same as with A listed first: ea = A, eb = diamond, same point, normal, gap and Jacobian
+    (1e-12), and its key names the same two edges, the lower-numbered body's first."""
     g = 1e-4
     s1 = pair([SQ, diamond(0.2)])
     s2 = pair([diamond(0.2), SQ])
@@ -218,7 +218,8 @@ def test_better_axis_of_body_b_makes_it_the_reference(theta):
     assert c1["ne"] == c2["ne"] == 1
     check_point_elements(c2)
     assert (c1["ea"][0], c1["eb"][0]) == (0, 1) and (c2["ea"][0], c2["eb"][0]) == (1, 0)
-    assert (c1["key"][0] % KEY_FEATURES) // 512 == 0 and (c2["key"][0] % KEY_FEATURES) // 512 == 1
+    e1, e2 = ((c["key"][0] % KEY_FEATURES) // 2 for c in (c1, c2))
+    assert (e1 // EDGE_IDS, e1 % EDGE_IDS) == (e2 % EDGE_IDS, e2 // EDGE_IDS)  # (A's, diamond's) = swapped
     np.testing.assert_allclose(c2["pts"], c1["pts"], rtol=0, atol=TOL)
     np.testing.assert_allclose(c2["gap"], c1["gap"], rtol=0, atol=TOL)
     np.testing.assert_allclose(c2["J"], c1["J"], rtol=0, atol=TOL)
@@ -327,10 +328,10 @@ def test_sliding_block_keys_persist_while_the_points_move():
     assert x_trail[-1] - x_trail[0] > 1e-6  # the trailing contact point moved
 
 
-@pytest.mark.xfail(strict=True, reason="engine defect: the key of a vertex-on-face contact encodes the "
-                   "clip index p of the incident EDGE, not the incident vertex; when the vertex's two edges "
-                   "swap as 'most anti-parallel' (vertex bisector crossing the face normal) the same contact "
-                   "gets a new key and warm_start loses its impulse")
+@pytest.mark.xfail(strict=True, reason="engine limitation: a polygon-polygon key names the reference and "
+                   "incident edges; when a vertex's two edges swap as the incident one (the vertex bisector "
+                   "crossing the face normal) the same vertex contact gets a new key and warm_start loses its "
+                   "impulse for that step")
 def test_vertex_contact_key_does_not_depend_on_the_incident_edge():
     """The diamond's bottom vertex on A's top face, the diamond turned by -1e-9 and +1e-9 rad about
     that vertex: the same contact (same point and gap, to 1e-12), so the same key."""
@@ -363,10 +364,6 @@ def test_reference_hysteresis_keeps_keys_under_round_off_tilt():
         assert list(c["key"]) == list(base["key"])
 
 
-@pytest.mark.xfail(strict=True, reason="engine defect: keys encode the reference face (flip bit and "
-                   "reference edge), and the reference face of two nearly parallel faces changes with the "
-                   "sign of their relative tilt once it exceeds the 1e-9 relative hysteresis, so the same "
-                   "two contact points get new keys and warm_start loses their impulses")
 def test_face_contact_keys_survive_a_change_of_reference_face():
     """B overhanging A by 0.3 at gap 1e-4, tilted by -1e-7 and +1e-7 rad about its centroid: the
     two contacts are at the same places (x = 0.3 and x = 1 to 1e-7 m, gaps 1e-4 to 1e-7 m), but
