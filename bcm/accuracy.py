@@ -26,7 +26,7 @@ Error measures against a reference crush of the same disk (same loading mode):
   peak and by sqrt(number of points) (an RMS error in units of σp,ref);
 * ``force_imbalance_at_peak``: |σ_top − σ_bottom| / σ_F at the peak — the
   equilibrium residual of the disk as a whole (zero in a quasi-static state),
-  next to the solver's own ``residual``/``error_estimate`` at the peak.
+  next to the solver's own ``last_change``/``error_estimate`` at the peak.
 
 Curve and strain errors are only comparable between crushes with the same
 strain definition (same ``loading`` and, in spring mode, the same spring):
@@ -185,11 +185,11 @@ def measure_crush(tess, params: CrushParams, *, repeats: int = 1, pre_broken=(),
     if len(pk):
         pk = pk.iloc[0]
         row.update(
-            residual_at_peak=float(pk.residual),
+            last_change_at_peak=float(pk.last_change),
             force_imbalance_at_peak=float(abs(pk.sigma_top - pk.sigma_bottom) / pk.sigma_F) if pk.sigma_F > 0 else float("nan"),
         )
     else:
-        row.update(residual_at_peak=float("nan"), force_imbalance_at_peak=float("nan"))
+        row.update(last_change_at_peak=float("nan"), force_imbalance_at_peak=float("nan"))
     pre = ser[(ser.step <= s["peak_step"]) & (ser.sigma_F > 0.05 * max(s["sigma_p"], 0.0))]
     row["max_force_imbalance_to_peak"] = float(np.max(np.abs(pre.sigma_top - pre.sigma_bottom) / pre.sigma_F)) if len(pre) else float("nan")
     row["max_overlap_over_d0"] = float(max(probe.max_overlap, default=0.0) / d0)

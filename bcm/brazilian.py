@@ -219,14 +219,14 @@ def _snapshot(sim: Simulation, label: str, step: int):
     nw = sim.is_wall[a]
     npoly = len(sim.polys)
     kind = np.where(bond >= 0, "bond", np.where(nw, "platen", "contact"))
-    fc = np.where(bond >= 0, sim.coh[:ne] / h, 0.0)
+    fc = np.where(bond >= 0, sim.coh_impulse[:ne] / h, 0.0)
     fn1 = sim.r[:ne, 0] / h
     fn2 = np.where(sim.npts[:ne] == 2, sim.r[:ne, 1] / h, 0.0)
     ft = sim.r[:ne, 2] / h
     # the breaking rules' own tests (on the impulses), so the figures show the sides they see
     crit_n = np.empty(ne, dtype=np.bool_)
     crit_t = np.empty(ne, dtype=np.bool_)
-    critical_flags(ne, sim.npts, sim.r, sim.coh, sim.mu, crit_n, crit_t)
+    critical_flags(ne, sim.npts, sim.r, sim.coh_impulse, sim.mu, crit_n, crit_t)
     return pd.DataFrame(
         dict(
             snapshot=label, step=step, kind=kind, cell_a=np.where(nw, -1, a), cell_b=b,
@@ -356,7 +356,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False, ob
             step=info.step, time=t, strain=driver / d, strain_platen=(st.y_top0 - float(sim.pos[top, 1])) / d,
             sigma_F=F / d, sigma_top=f_top / d, sigma_bottom=f_bot / d, sigma_contacts=s_cont, sigma_cells=s_cells,
             sigma_spring=f_spring / d, broken=int(np.sum(~sim.bond_intact)), broken_now=info.n_broken_now,
-            components=sim.n_components, sweeps=info.sweeps, residual=info.residual,
+            components=sim.n_components, sweeps=info.sweeps, last_change=info.last_change,
             error_estimate=info.error_estimate, converged=info.converged, capped=capped_from is not None,
             contacts=info.n_elements, overlap=sim.max_overlap(), kinetic_energy=sim.kinetic_energy(), work=st.work,
             wall_time=info.wall_time,

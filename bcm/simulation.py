@@ -204,7 +204,7 @@ class StepInfo:
 
     step: int
     sweeps: int
-    residual: float  # Quad norm of the last sweep
+    last_change: float  # Quad norm of the last sweep's change (what the tolerance is tested on; not a residual)
     error_estimate: float  # Q/(1-ρ) (norm="bound") or Q (norm="quad")
     converged: bool
     n_elements: int
@@ -266,7 +266,7 @@ class Simulation:
     (:data:`SCENE_FIELDS`), the bond state (``bond_intact``, ``side_intact``,
     ``bond_break_step``, ``bond_break_mode``, warm-start ``bond_r``/``bond_dr``) and the
     last step's contact elements (``ne`` rows of ``ea``, ``eb``, ``npts``, ``J``, ``r``,
-    ``coh`` (the cohesion impulse f_c h of a bonded point, N·s/m), ``mu``, ``gap``,
+    ``coh_impulse`` (f_c h of a bonded point, 0 for others, N·s/m), ``mu``, ``gap``,
     ``pts``, ``key``, ``bond_of``) at its predicted configuration ``pos_m``, ``ang_m``.
     ``s``: the resolved solver settings, read-only.
     """
@@ -326,7 +326,7 @@ class Simulation:
         self.bond_of = np.full(cap, -1, dtype=np.int64)
         self.r = np.zeros((cap, 3))
         self.r_base = np.zeros((cap, 3))
-        self.coh = np.zeros(cap)
+        self.coh_impulse = np.zeros(cap)
         self.mu = np.zeros(cap)
         self.order = np.arange(cap, dtype=np.int64)
 
@@ -379,8 +379,8 @@ class Simulation:
         # material per element
         bo = self.bond_of[:nbe]
         # a broken point of a side that still holds at its other point: cohesion 0
-        self.coh[:nbe] = np.where(self.bond_intact[bo], self.bond_fc[bo] * s.dt, 0.0)
-        self.coh[nbe:ne] = 0.0
+        self.coh_impulse[:nbe] = np.where(self.bond_intact[bo], self.bond_fc[bo] * s.dt, 0.0)
+        self.coh_impulse[nbe:ne] = 0.0
         self.mu[:nbe] = self.mu_s
         isw = self.is_wall[self.ea[nbe:ne]]
         self.mu[nbe:ne] = np.where(isw, self.wall_mu[self.ea[nbe:ne]], self.mu_s)
@@ -401,7 +401,7 @@ class Simulation:
         )
         ct.delassus(ne, self.ea, self.eb, self.npts, self.J, self.inv_m, self.W)
         side_inverse(ne, self.npts, self.W, self.Wi)
-        gap_terms(ne, self.npts, self.gap, self.coh, 1e-3 * s.alert, h, th, self.gv)
+        gap_terms(ne, self.npts, self.gap, self.coh_impulse, 1e-3 * s.alert, h, th, self.gv)
         ct.warm_start(
             ne, self.key, self.r, self.r_base, self.prev_key, self.prev_r, self.prev_dr, self.bond_of, self.bond_r,
             self.bond_dr, s.extrapolate,
@@ -425,13 +425,13 @@ class Simulation:
         s = self.s
         args = (s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax, 1 if s.accel == "nncg" else 0)
         if s.order == "storage":  # already sequential: sweep in the order the elements are built
-            return nlgs(ne, None, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh, self.mu,
+            return nlgs(ne, None, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv, self.coh_impulse, self.mu,
                         self.r, vel, self.inv_m, *args)
         o = self.order[:ne]
         r = self.r[o]
         sweeps, Q, err, conv, bad = nlgs(
             ne, None, self.ea[o], self.eb[o], self.npts[o], self.J[o], self.W[o], self.Wi[o], self.gv[o],
-            self.coh[o], self.mu[o], r, vel, self.inv_m, *args,
+            self.coh_impulse[o], self.mu[o], r, vel, self.inv_m, *args,
         )
         self.r[o] = r
         return sweeps, Q, err, conv, (int(o[bad]) if bad >= 0 else bad)
@@ -470,7 +470,7 @@ class Simulation:
         # bond breaking from the end-of-step velocities
         out_b = np.empty(max(nbe, 1), dtype=np.int64)
         out_m = np.empty(max(nbe, 1), dtype=np.int64)
-        nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh, self.mu, self.bond_of, vel,
+        nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh_impulse, self.mu, self.bond_of, vel,
                              s.break_velocity, self.law_code, out_b, out_m)
         if nbrk:
             self.break_bonds(out_b[:nbrk], out_m[:nbrk])
@@ -589,7 +589,7 @@ def run_scene(sim: Simulation, steps: int, progress=None):
         info = sim.step()
         rows.append(
             dict(
-                step=info.step, time=sim.t, sweeps=info.sweeps, residual=info.residual,
+                step=info.step, time=sim.t, sweeps=info.sweeps, last_change=info.last_change,
                 error_estimate=info.error_estimate, converged=info.converged, contacts=info.n_elements,
                 broken=int(np.sum(~sim.bond_intact)), broken_now=info.n_broken_now,
                 kinetic_energy=sim.kinetic_energy(), wall_time=info.wall_time,

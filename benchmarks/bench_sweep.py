@@ -38,7 +38,7 @@ def packed_arrays(sim, order):
     """The element arrays nlgs takes (ea, eb, npts, J, W, Wi, gv, coh, mu) and the impulses,
     gathered into ``order`` as Simulation._solve does (the production layout)."""
     o = order[: sim.ne]
-    arrays = [np.ascontiguousarray(a[: sim.ne][o]) for a in (sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu)]
+    arrays = [np.ascontiguousarray(a[: sim.ne][o]) for a in (sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh_impulse, sim.mu)]
     return arrays, np.ascontiguousarray(sim.r[: sim.ne][o])
 
 
@@ -56,7 +56,7 @@ def time_sweeps(sim, order, sweeps, repeats=15, packed=False):
         arrays, r_start = packed_arrays(sim, order)
         order = None  # storage order, as Simulation._solve sweeps the packed arrays
     else:
-        arrays = [sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu]
+        arrays = [sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh_impulse, sim.mu]
         r_start = sim.r
     best = np.inf
     for _ in range(repeats):

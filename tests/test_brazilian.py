@@ -197,7 +197,7 @@ def test_packed_solve_is_bit_identical_to_the_unpacked_sweep(disk50):
             vel0 = sim.vfree.copy()
             apply_all(ne, sim.ea, sim.eb, sim.J, sim.r, vel0, sim.inv_m)
             r_u, vel_u = sim.r.copy(), vel0.copy()
-            out_u = nlgs(ne, sim.order, sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh, sim.mu, r_u,
+            out_u = nlgs(ne, sim.order, sim.ea, sim.eb, sim.npts, sim.J, sim.W, sim.Wi, sim.gv, sim.coh_impulse, sim.mu, r_u,
                          vel_u, sim.inv_m, s.tol, s.max_sweeps, s.check_every, False, s.vscale, 1.0, 1)
             vel_p = vel0.copy()
             out_p = sim._solve(ne, vel_p)

@@ -30,7 +30,7 @@ from bcm.simulation import SimulationError
 
 TESS = ["--nv", "12", "--lam", "0.5", "--seed", "3"]
 FAST = ["--load-step", "0.02", "--tol", "1e-4"]
-SERIES_COLUMNS = {"strain", "sigma_F", "sigma_contacts", "broken", "sweeps", "residual", "wall_time"}
+SERIES_COLUMNS = {"strain", "sigma_F", "sigma_contacts", "broken", "sweeps", "last_change", "wall_time"}
 
 SCENE = """\
 polygons:

@@ -28,7 +28,7 @@ def test_every_step_records_solver_state():
     sim = stack().compile()
     for _ in range(5):
         info = sim.step()
-        assert info.converged and info.sweeps >= 1 and 0.0 <= info.residual <= 1e-10
+        assert info.converged and info.sweeps >= 1 and 0.0 <= info.last_change <= 1e-10
         assert info.n_elements == 3  # one bonded side + two floor points
 
 

@@ -15,7 +15,7 @@ def _cone_violation(sim):
     """Largest distance outside the shifted Coulomb cone over the last step's elements, relative to
     the largest normal impulse: normal impulse below -c, |tangential| above μs × the normal budget."""
     ne = sim.ne
-    r, coh, npts, mu = sim.r[:ne], sim.coh[:ne], sim.npts[:ne], sim.mu[:ne]
+    r, coh, npts, mu = sim.r[:ne], sim.coh_impulse[:ne], sim.npts[:ne], sim.mu[:ne]
     two = npts == 2
     normal = max(float((-(r[:, 0] + coh)).max()), float((-(r[two, 1] + coh[two])).max(initial=-np.inf)))
     budget = np.where(two, r[:, 0] + r[:, 1] + 2.0 * coh, r[:, 0] + coh)
