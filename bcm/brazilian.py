@@ -5,7 +5,7 @@ lies between a fixed bottom platen (a wall with normal +y through the
 polygon's lowest point) and a top platen (normal -y through its highest
 point); with ``pole="flat"`` both platens touch a flat side of width
 π d / boundary_sides, so the pole cells carry two contact points each
-(this blocks the zero-cost spin mechanism of μs = 0; see README).
+(this blocks the zero-cost spin mechanism of μs = 0; docs/model.md, "Tessellation").
 
 Loading (``loading``):
 
@@ -25,7 +25,7 @@ Loading (``loading``):
 * ``"velocity"``: the paper's plain mode — the top platen moves down by
   ``strain_step`` × d per step. With rigid cells the force is whatever the
   solver's finite iterations produce, so σp depends on tolerance, sweep cap
-  and step (see the accuracy report); kept for comparison.
+  and step (docs/accuracy.md, "The paper's solver regime"); kept for comparison.
 
 Failure. The paper's σp is "the stress peak" at which "the stress ... falls off
 abruptly when fracture is triggered". Here the disk has *fractured* at the first
@@ -72,7 +72,7 @@ import pandas as pd
 
 from . import __version__
 from .params import CRUSH, CRUSH_SOLVER, CRUSH_SOLVER_FIELDS, check
-from .scenes import BOND_LAWS, Control, InputError, Material, Scene, SolverSettings, Wall, _finite_number, _require
+from .scenes import Control, InputError, Material, Scene, SolverSettings, Wall
 from .simulation import Simulation, critical_flags
 
 

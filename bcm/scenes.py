@@ -201,7 +201,7 @@ class Scene:
     # -- file format ----------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict) -> "Scene":
-        """Build from a plain dict (the YAML/JSON scene format, see README)."""
+        """Build from a plain dict (the YAML/JSON scene format: README, "Scenes")."""
         _require(isinstance(data, dict), "a scene must be a mapping")
         top = {"polygons", "material", "solver", "walls", "density", "bonds", "controls", "velocities", "gravity", "steps"}
         unknown = sorted(set(data) - top)

@@ -421,7 +421,7 @@ class Simulation:
         the same order on the same numbers, so the result is bit-identical to
         sweeping the unpacked arrays through ``order`` (a test asserts it). Measured:
         1.1x faster per sweep at n_v = 1000, 1.2x at 2000, 2.2x at 4000, where the
-        unpacked element data no longer fit in cache (README, Speed)."""
+        unpacked element data no longer fit in cache (docs/performance.md, "The kernel")."""
         s = self.s
         args = (s.tol, s.max_sweeps, s.check_every, s.norm == "bound", s.vscale, s.relax, 1 if s.accel == "nncg" else 0)
         if s.order == "storage":  # already sequential: sweep in the order the elements are built

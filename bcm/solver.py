@@ -30,7 +30,7 @@ the same relative units. With ``norm="quad"`` (the default) it stops when ``Q_k 
 "bound" is 5–15× more expensive for the same σp (its rate estimate is
 pessimistic on the non-monotone sweeps of a hyperstatic network); the
 accuracy of the default is measured against the limit-analysis bound and
-under refinement (README, "Accuracy").
+under refinement (docs/accuracy.md).
 """
 
 from __future__ import annotations
@@ -354,7 +354,7 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     exact local solve it was last in, and tries that case first (``local_side``):
     near a peak a third of the sides sit at a tensile or friction limit and miss
     the closed-sticking fast path, and the full 12-case enumeration was then
-    about half of the sweep's time (README, Speed).
+    about half of the sweep's time (docs/performance.md, "The kernel").
 
     Returns (sweeps, Q, error_estimate, converged, bad_element) where
     bad_element >= 0 names the first element whose impulse became non-finite.

@@ -78,7 +78,7 @@ def kernel_ns(nv, sweeps):
     npoints = int(sim.npts[:ne].sum())
     inter = np.empty(ne, dtype=np.int64)
     ncol = interleaved_order(ne, sim.ea, sim.eb, sim.nb, inter)
-    sorted_ = None  # storage order (the order "sorted" of the solver settings)
+    sorted_ = None  # storage order (the order "storage" of the solver settings)
     time_sweeps(sim, inter, 10, 1)  # compile
     t_p = time_sweeps(sim, inter, sweeps, packed=True)
     t_i = time_sweeps(sim, inter, sweeps)

@@ -6,7 +6,7 @@
 # Disk diameter (m) unless a sweep sets it (Fig 9). With rigid cells and no gravity sigma_p/sigma_c
 # is scale-free; d only sets the physical time and force scales. 1 cm as for a pellet.
 d: 0.01
-# Disk polygon: a flat side against each platen (blocks the mu_s = 0 spin mechanism; README);
+# Disk polygon: a flat side against each platen (blocks the mu_s = 0 spin mechanism; docs/model.md, "Tessellation");
 # boundary_sides null = side ~ d0/2.
 pole: flat
 boundary_sides: null
@@ -29,10 +29,10 @@ crush:
   platen_friction: 0.3     # not given by the paper; equal to mu_s so the platen neither locks nor slips first
   density: 2500.0          # kg/m^3, not given; a ceramic/mineral value. Quasi-static: sigma_p does not depend on it
   loading: spring          # determinate peak (pitfalls §1); the paper's imposed velocity is solver-dependent
-  load_step: 2.0e-3        # Delta(F/d)/sigma_c per step: sigma_p converged to <0.5 % at this step (README, tests)
-  tol: 1.0e-7              # Quad norm; <= 0.25 % on sigma_p on the reduced work-precision set (README); 1e-6 is 7.5 % low at n_v = 200
+  load_step: 2.0e-3        # Delta(F/d)/sigma_c per step: sigma_p within 0.5 % of a tight reference at this step (docs/model.md, "Bond laws and the load step")
+  tol: 1.0e-7              # Quad norm; <= 0.28 % on sigma_p on the reduced work-precision set, 3e-7 up to 1.4 % (docs/performance.md, "Levers of the full run"); 1e-6 is 7.5 % low at n_v = 200 (docs/accuracy.md)
   max_sweeps: 100000
-  accel: nncg              # conjugate-gradient-accelerated NLGS: same tolerance, ~2x fewer sweeps (README, Speed)
+  accel: nncg              # conjugate-gradient-accelerated NLGS: same tolerance, 2.0-3.5x less wall time (docs/performance.md, "What pays")
   # Past the peak, cap the sweeps per step at post_peak_sweeps: the remaining steps only carry
   # the run to the failure test. The cap starts once a bond has broken and sigma_F has dropped
   # post_peak_drop below the running peak (below_peak); a capped step that comes back within
