@@ -8,14 +8,19 @@ has compiled. The full matrices are the workflow targets `workprecision` and
 import argparse
 import json
 import math
+import os
+import sys
 
 import numpy as np
 import pytest
 
-from bcm.accuracy import (Probe, central_side, make_disk, measure_crush, run_stability_case, stability_cases,
-                          stability_checks, workprecision_settings)
-from bcm.brazilian import CrushParams, crush
-from bcm.limit import limit_load
+# the study code lives on the workflow side, next to the scripts that run it
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "scripts"))
+from accuracy_lib import (Probe, central_side, make_disk, measure_crush, run_stability_case,  # noqa: E402
+                          stability_checks)
+from accuracy_plan import cfg_for_disk, stability_cases, workprecision_settings  # noqa: E402
+from bcm.brazilian import CrushParams, crush  # noqa: E402
+from bcm.limit import limit_load  # noqa: E402
 
 SC = 1e7
 BASE = dict(sigma_c=SC, mu_s=0.3, platen_friction=0.3)
@@ -167,7 +172,6 @@ def test_workprecision_settings_from_config():
     assert huge and all(c["timeout"] > cfg["stability"]["timeout"] for c in huge)
     assert all(c["timeout"] == cfg["stability"]["timeout"] for c in cases)
     # every large disk of the full work-precision set gets the lean set, every setting valid
-    from bcm.accuracy import cfg_for_disk
     large = [d for d in wp["disk_sets"]["full"] if d["n_v"] >= wp["large"]["min_n_v"]]
     assert large  # the full set has a large disk
     lean = workprecision_settings(cfg_for_disk(wp, large[0]))
@@ -239,7 +243,6 @@ def test_limit_command_through_main(capsys):
 
 
 def test_large_disks_get_the_lean_workprecision_set_and_small_ones_do_not_see_it():
-    from bcm.accuracy import cfg_for_disk, workprecision_settings
     cfg = dict(base={"mu_s": 0.3}, reference={"tol": 1e-8, "accel": "none"}, refinement={"tol": 1e-7},
                default={}, paper={"p": {"loading": "velocity"}}, knobs={"tol": [1e-3, 1e-5], "max_sweeps": [10]},
                joint=[{"tol": 1e-3}],

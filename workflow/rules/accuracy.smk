@@ -4,16 +4,23 @@
 # Parameters: config["accuracy"] (config/config.yaml, validated by the schema). Every determinant
 # reaches the scripts via params:.
 # Not cached between workflows on purpose: these jobs measure wall time on *this* machine.
+import os
 import re
+import sys
 
-from bcm.accuracy import cfg_for_disk, disk_label, stability_cases
+# the study's plan, next to its scripts; it imports no engine module
+sys.path.insert(0, os.path.join(workflow.basedir, "workflow", "scripts"))
+from accuracy_plan import cfg_for_disk, disk_label, stability_cases
 
 ACC = config["accuracy"]
 ACC_WP = ACC["workprecision"]
 ACC_WP_DISKS = {disk_label(d): dict(d) for d in ACC_WP["disk_sets"][ACC_WP["disk_set"]]}
 ACC_ST = ACC["stability"]
 ACC_ST_CASES = {c["name"]: c for c in stability_cases(ACC_ST)}
-ACC_ENGINE = engine_sources("accuracy", "brazilian", "tessellation", "limit", "io")
+# the engine the study runs and the study's own code (workflow/scripts: accuracy_lib, accuracy_plan)
+ACC_ENGINE = engine_sources("brazilian", "tessellation", "limit", "io") + [
+    os.path.join("workflow", "scripts", f) for f in ("accuracy_lib.py", "accuracy_plan.py")
+]
 ACC_WP_CFG = {k: v for k, v in ACC_WP.items() if k not in ("disk_sets", "disk_set")}
 
 

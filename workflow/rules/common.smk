@@ -239,7 +239,8 @@ def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
     """Build every work-precision setting and stability case's CrushParams now: a misspelt field
     or a bad value is one error naming it before any job, not an error row hours into a run.
     """
-    from bcm.accuracy import cfg_for_disk, make_params, workprecision_settings
+    from accuracy_plan import cfg_for_disk, workprecision_settings
+    from bcm.brazilian import CrushParams
 
     checks = []
     for label, disk in wp_disks.items():
@@ -252,7 +253,7 @@ def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
         checks.append((f"accuracy.stability.cases ({case['name']})", params, None))
     for where, base, over in checks:
         try:
-            make_params(base, over).validate()
+            CrushParams(**{**(base or {}), **(over or {})}).validate()
         except (TypeError, ValueError) as exc:
             raise ValueError(f"config key {where}: {exc}") from None
 

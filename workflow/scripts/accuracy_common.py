@@ -52,7 +52,7 @@ def write_table(df: pd.DataFrame, path):
         if df[c].dtype == object:
             df[c] = df[c].map(lambda v: "" if v is None else str(v))
     if path.suffix == ".parquet":
-        write_parquet(df, path, {"kind": "bcm.accuracy", "columns": list(df.columns)})
+        write_parquet(df, path, {"kind": "accuracy", "columns": list(df.columns)})
     else:
         tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         df.to_csv(tmp, index=False)

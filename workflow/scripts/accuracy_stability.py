@@ -21,7 +21,7 @@ _HERE = Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__
 sys.path[:0] = [str(_HERE), str(_HERE.parents[1])]
 from accuracy_common import figure, fmt, log_to, markdown_table, run_with_timeout, save_figure, write_json, write_table  # noqa: E402
 
-from bcm.accuracy import run_stability_case  # noqa: E402
+from accuracy_lib import run_stability_case  # noqa: E402
 
 
 def run_case(case, cfg, out):

@@ -22,7 +22,7 @@ _HERE = Path(snakemake.scriptdir) if "snakemake" in globals() else Path(__file__
 sys.path[:0] = [str(_HERE), str(_HERE.parents[1])]
 from accuracy_common import figure, fmt, log_to, markdown_table, save_figure, write_table  # noqa: E402
 
-from bcm.accuracy import cfg_for_disk, choose_default, run_workprecision_disk  # noqa: E402
+from accuracy_lib import cfg_for_disk, choose_default, run_workprecision_disk  # noqa: E402
 
 FLOOR = 1e-5  # errors below this are drawn at the floor (log axes)
 KNOB_STYLE = {"tol": "C0", "load_step": "C1", "max_sweeps": "C2", "spring_period": "C4", "joint": "C5", "paper": "C3"}

@@ -1,4 +1,4 @@
-"""Accuracy instruments: work–precision sweeps, stability cases, checks against the limit load.
+"""The accuracy study (workflow side; rules in workflow/rules/accuracy.smk). Instruments: work–precision sweeps, stability cases, checks against the limit load.
 
 Everything here drives the public engine (:func:`bcm.brazilian.crush`,
 :func:`bcm.limit.limit_load`); :class:`Probe`, the crush's observer, records
@@ -35,34 +35,20 @@ otherwise they are NaN and ``curve_comparable`` is False.
 
 from __future__ import annotations
 
-import copy
 import math
 import time
-from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from .brazilian import CrushParams, crush
-from .limit import limit_load
-from .tessellation import generate
+from accuracy_plan import DISK_DEFAULTS, cfg_for_disk, disk_key, disk_label, workprecision_settings
+from bcm.brazilian import CrushParams, crush
+from bcm.limit import limit_load
+from bcm.tessellation import generate
 
-# ---------------------------------------------------------------- disks
-
-DISK_DEFAULTS = dict(d=0.01, lam=0.8, seed=1)
-_DISK_KEYS = ("d", "n_v", "lam", "seed", "boundary_sides", "pole")
 _TESS_CACHE: dict = {}
 
-
-def disk_key(spec: dict) -> tuple:
-    s = {**DISK_DEFAULTS, **spec}
-    return tuple((k, s[k]) for k in _DISK_KEYS if s.get(k) is not None)
-
-
-def disk_label(spec: dict) -> str:
-    s = {**DISK_DEFAULTS, **spec}
-    return f"nv{s['n_v']}_lam{s['lam']:g}_s{s['seed']}"
-
+# ---------------------------------------------------------------- disks
 
 def make_disk(spec: dict):
     """Tessellation of a disk spec {n_v, lam, seed, d, boundary_sides, pole} (memoised)."""
@@ -72,23 +58,6 @@ def make_disk(spec: dict):
         d = kw.pop("d")
         _TESS_CACHE[key] = generate(d, **kw)
     return _TESS_CACHE[key]
-
-
-def without_bonds(tess, sides_to_drop):
-    """A shallow copy of ``tess`` whose ``sides`` (the bond list) lack the given side indices.
-
-    Only for demonstrating the engine's behaviour with an unbonded interior
-    side; the faithful pre-broken case is ``Probe(pre_broken=...)``.
-    """
-    drop = np.zeros(len(tess.sides), dtype=bool)
-    drop[list(sides_to_drop)] = True
-    s = tess.sides
-    keep = ~drop
-    new = type(s)(s.cell_i[keep], s.cell_j[keep], s.k_i[keep], s.k_j[keep], s.p0[keep], s.p1[keep],
-                  s.length[keep], s.on_boundary, s.is_rim)
-    t2 = copy.copy(tess)
-    object.__setattr__(t2, "sides", new)
-    return t2
 
 
 def central_side(tess) -> int:
@@ -245,49 +214,6 @@ def errors_vs_reference(row: dict, series: pd.DataFrame, ref_row: dict, ref_seri
 
 # ---------------------------------------------------------------- work–precision
 
-@dataclass
-class Setting:
-    knob: str  # "reference", "refinement", "default", "paper", a knob name or "joint"
-    value: object
-    overrides: dict = field(default_factory=dict)
-
-    @property
-    def label(self) -> str:
-        return f"{self.knob}={self.value}"
-
-
-def workprecision_settings(cfg: dict) -> list[Setting]:
-    """The settings of a work–precision set from its config (the ``accuracy.workprecision`` block of config/config.yaml)."""
-    out = [Setting("reference", "ref", dict(cfg["reference"])),
-           Setting("refinement", "ref/2", dict(cfg["refinement"])),
-           Setting("default", "default", dict(cfg.get("default", {})))]
-    for name, spec in cfg.get("paper", {}).items():
-        out.append(Setting("paper", name, dict(spec)))
-    for knob, values in cfg.get("knobs", {}).items():
-        for v in values:
-            out.append(Setting(knob, v, {knob: v}))
-    for i, spec in enumerate(cfg.get("joint", [])):
-        out.append(Setting("joint", "+".join(f"{k}={v}" for k, v in spec.items()), dict(spec)))
-    return out
-
-
-def cfg_for_disk(cfg: dict, disk: dict) -> dict:
-    """The work–precision settings that run on ``disk``.
-
-    A ``large`` block (``{min_n_v, reference, refinement, paper, knobs, joint}``)
-    replaces those keys for disks with n_v >= ``min_n_v``: the plain-NLGS
-    reference at a quarter of the load step costs hours per crush at n_v = 1000,
-    so large disks get a lean set with an accelerated reference. Keys the block
-    does not give are inherited. The ``large`` key itself is always dropped, so
-    the small disks' settings do not depend on it.
-    """
-    out = {k: v for k, v in cfg.items() if k != "large"}
-    large = cfg.get("large")
-    if large and int(disk.get("n_v", 0)) >= int(large["min_n_v"]):
-        out.update({k: v for k, v in large.items() if k != "min_n_v"})
-    return out
-
-
 def run_workprecision_disk(disk: dict, cfg: dict, *, log=print) -> tuple[pd.DataFrame, pd.DataFrame]:
     """All settings of ``cfg`` on one disk. Returns (table, curves).
 
@@ -327,8 +253,6 @@ def run_workprecision_disk(disk: dict, cfg: dict, *, log=print) -> tuple[pd.Data
             c = ser[["step", "strain", "sigma_F", "sigma_contacts"]].copy()
             c["disk"], c["knob"], c["value"] = row["disk"], st.knob, str(st.value)
             curves.append(c)
-        if st.knob == "paper" and params.loading != "spring" and params.loading not in ref_by_mode:
-            pass
         log(f"[workprecision] {row['disk']} {st.label}: status={row.get('status')} "
             f"sigma_p/sigma_c={row.get('sigma_p_over_sigma_c', float('nan')):.4f} "
             f"err={row.get('rel_err_sigma_p', float('nan')):+.2e} wall={time.perf_counter() - t0:.1f}s")
@@ -357,38 +281,6 @@ def choose_default(table: pd.DataFrame, knob: str, scatter: float, fraction: flo
 
 
 # ---------------------------------------------------------------- stability
-
-def stability_cases(cfg: dict) -> list[dict]:
-    """Expand the stability config into a flat list of cases.
-
-    ``cfg["cases"]``: list of {name, disk: {...}, params: {...}, pre_broken: int,
-    sweep: {field: [values]}, disk_sweep: {field: [values]}}; a ``sweep`` or
-    ``disk_sweep`` entry expands into one case per value (name suffixed).
-    ``params`` are on top of ``cfg["base"]``. ``case_set: full`` appends
-    ``cfg["full_extra"]``. ``timeout`` (s): the case's own, else ``cfg["timeout"]``.
-    A params entry ``dt_ref_sigma_c`` fixes the time step to the automatic one at
-    that σc (resolved when the case runs).
-    """
-    base = dict(cfg.get("base", {}))
-    out = []
-    cases = list(cfg["cases"])
-    if cfg.get("case_set", "default") == "full":
-        cases += list(cfg.get("full_extra", []))
-    for c in cases:
-        variants = [({}, {}, "")]
-        if c.get("sweep"):
-            (k, vals), = c["sweep"].items()
-            variants = [({k: v}, {}, f"_{k}{v:g}" if isinstance(v, float) else f"_{k}{v}") for v in vals]
-        elif c.get("disk_sweep"):
-            (k, vals), = c["disk_sweep"].items()
-            variants = [({}, {k: v}, f"_{k}{v}") for v in vals]
-        for pov, dov, suf in variants:
-            params = {**base, **c.get("params", {}), **pov}
-            out.append(dict(name=c["name"] + suf, group=c["name"], disk={**c.get("disk", {}), **dov}, params=params,
-                            pre_broken=int(c.get("pre_broken", 0)), limit=bool(c.get("limit", True)),
-                            timeout=float(c.get("timeout", cfg.get("timeout", 900)))))
-    return out
-
 
 def run_stability_case(case: dict, *, energy_tol: float = 1e-2, overlap_tol: float = 0.05, lp_tol: float = 0.01) -> dict:
     """One stability case → a row; never raises (an error becomes status "error" with its message)."""
@@ -447,8 +339,3 @@ def stability_checks(row: dict, *, energy_tol: float = 1e-2, overlap_tol: float 
         lp_ok = r <= 1 + lp_tol + allow
     return dict(ok_finite=bool(finite), ok_energy=bool(energy), ok_overlap=bool(overlap), ok_lp=bool(lp_ok),
                 ok=bool(finite and energy and overlap and lp_ok), clear_error=bool(err and row.get("error")))
-
-
-__all__ = ["Probe", "cfg_for_disk", "make_disk", "disk_label", "measure_crush", "errors_vs_reference", "curve_error",
-           "workprecision_settings", "run_workprecision_disk", "stability_cases", "run_stability_case",
-           "stability_checks", "without_bonds", "central_side", "scatter_of", "choose_default", "energy_measures"]
