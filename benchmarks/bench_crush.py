@@ -37,6 +37,7 @@ import pandas as pd
 # this repository's bcm/, whatever bcm is installed
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from bcm.brazilian import CrushParams, crush  # noqa: E402
+from bcm.plan import PRIORITY_COST, CostModel, Plan, load_config  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -87,10 +88,9 @@ def _fmt(row):
 
 
 def fit_exponent(nv, wall):
-    x, y = np.log(np.asarray(nv, float)), np.log(np.asarray(wall, float))
-    if len(x) < 2:
-        return float("nan")
-    return float(np.polyfit(x, y, 1)[0])
+    """The exponent a of wall ∝ n_v^a (:meth:`bcm.plan.CostModel.fit`); NaN below two sizes."""
+    model = CostModel.fit(nv, np.zeros(len(nv)), wall)
+    return float("nan") if model is None else model.curves[0.0][0]
 
 
 def plan_tasks(nvs, lams, baseline_max_nv, reference_nv, settings, other_lam_max_nv=None):
@@ -124,8 +124,10 @@ def run(nvs, baseline_max_nv, reference_nv, log=print, lams=(0.8,), settings=Non
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
+    # largest first by the workflow's cost model, the baseline and the reference priced at their
+    # measured multiples of the default
     cost = {"baseline": 2.5, "reference": 2.0, "default": 1.0}
-    order = sorted(range(len(tasks)), key=lambda i: -(tasks[i][0] ** 1.9) * cost[tasks[i][2]] * (3.0 if tasks[i][1] < 0.4 else 1.0))
+    order = sorted(range(len(tasks)), key=lambda i: -PRIORITY_COST.seconds(tasks[i][0], tasks[i][1]) * cost[tasks[i][2]])
     rows = [None] * len(tasks)
 
     def stop(signum, frame):
@@ -248,66 +250,38 @@ def markdown(table, kernel, settings=None, jobs=1):
 
 
 def planned_crushes(config: dict) -> pd.DataFrame:
-    """Crushes of the paper figures in a workflow config: one row per crush (figure, n_v, lam, mu_s).
-
-    Fig 9 gives d and d0: n_v = round(S / d0²) with S ≈ π d²/4."""
-    rows = []
-
-    def add(fig, nv, n, lam, mu=None):
-        mu = config[fig].get("crush", {}).get("mu_s", config["crush"].get("mu_s")) if mu is None else mu
-        rows.extend([dict(figure=fig, n_v=int(nv), lam=float(lam), mu_s=float(mu))] * int(n))
-
-    for lam in config["fig4"]["lam"]:
-        add("fig4", config["fig4"]["n_v"], 1, lam)
-    add("fig5", config["fig5"]["n_v"], config["fig5"]["samples"] * len(config["fig5"]["sigma_c"]), config["fig5"]["lam"])
-    for mu in config["fig6"]["mu_s"]:
-        add("fig6", config["fig6"]["n_v"], config["fig6"]["samples"], config["fig6"]["lam"], mu)
-    for lam in config["fig7"]["lam"]:
-        add("fig7", config["fig7"]["n_v"], config["fig7"]["samples"], lam)
-    add("fig8", config["fig8"]["n_v"], 1, config["fig8"]["lam"])
-    c = config["fig9"]
-    for lam in c["const_d"]["lam"]:
-        for d0 in c["const_d"]["d0"]:
-            add("fig9", round(math.pi * c["const_d"]["d"] ** 2 / 4 / d0**2), c["samples"], lam)
-    for lam in c["const_d0"]["lam"]:
-        for d in c["const_d0"]["d"]:
-            add("fig9", round(math.pi * d**2 / 4 / c["const_d0"]["d0"] ** 2), c["samples"], lam)
-    return pd.DataFrame(rows)
+    """The crushes of the paper figures in a workflow config, as the workflow plans them
+    (:class:`bcm.plan.Plan`): one row per crush (figure, run, tess, n_v, lam, mu_s)."""
+    return pd.DataFrame(Plan(config).crushes())
 
 
 def price_plan(table: pd.DataFrame, config: dict):
-    """The config's crushes (``planned_crushes``) with a ``cpu_s`` column priced by the cost curves
-    of the failed default runs in ``table``, one power law per measured lambda; a crush's
-    log-cost is interpolated linearly in lambda between them (clamped outside). Returns
-    (plan, curves) with curves = {lam: (exponent, log prefactor)}; plan is None without a curve."""
+    """The config's crushes (``planned_crushes``) with a ``cpu_s`` column priced by the cost model
+    (:class:`bcm.plan.CostModel`) fitted on the failed default runs in ``table``: one power law per
+    measured lambda, a crush's log-cost interpolated linearly in lambda between them (clamped
+    outside), every mu_s priced as the measured 0.3. Returns (plan, model); both None without a
+    curve."""
     d = table[(table.run == "default") & (table.status == "failed")]
-    curves = {}
-    for lam, t in d.groupby("lam"):
-        if len(t) >= 2:
-            curves[float(lam)] = tuple(np.polyfit(np.log(t.n_v.astype(float)), np.log(t.wall_time), 1))
-    if not curves:
-        return None, curves
-    lams = sorted(curves)
+    model = CostModel.fit(d.n_v, d.lam, d.wall_time)
+    if model is None:
+        return None, None
     plan = planned_crushes(config)
-    nv = plan.n_v.to_numpy(float)
-    logc = np.array([np.polyval(curves[lam], np.log(nv)) for lam in lams])  # (n_lam, n_crush)
-    plan["cpu_s"] = np.exp([np.interp(lam, lams, logc[:, i]) for i, lam in enumerate(plan.lam)])
-    return plan, curves
+    plan["cpu_s"] = model.seconds(plan.n_v, plan.lam)
+    return plan, model
 
 
 def full_run_estimate(table: pd.DataFrame, config: dict, cores: int = 2) -> str:
     """Markdown: the full config's crushes priced with the fitted cost curves (``price_plan``)."""
-    plan, curves = price_plan(table, config)
+    plan, model = price_plan(table, config)
     if plan is None:
         return "Full-run estimate: needs at least two failed default runs at one λ.\n"
-    lams = sorted(curves)
     by = plan.groupby("figure").agg(crushes=("n_v", "size"), n_v_min=("n_v", "min"), n_v_max=("n_v", "max"), cpu_s=("cpu_s", "sum"))
     total = float(plan.cpu_s.sum())
-    model = "; ".join(f"λ = {lam:g}: wall ≈ {np.exp(curves[lam][1]):.3g} s × n_v^{curves[lam][0]:.2f}" for lam in lams)
+    fit = "; ".join(f"λ = {lam:g}: wall ≈ {np.exp(b):.3g} s × n_v^{a:.2f}" for lam, (a, b) in model.curves.items())
     lines = [
         "## The full config priced with this cost curve",
         "",
-        f"Cost model fitted on the failed default runs above ({model}; log-cost interpolated linearly in λ "
+        f"Cost model fitted on the failed default runs above ({fit}; log-cost interpolated linearly in λ "
         "between them). Runs that do not fail (high μs in Fig 6) go on to max_stress_ratio and cost more, "
         "and the figures' μs other than 0.3 are priced as μs = 0.3, so this is a lower bound.",
         "",
@@ -335,9 +309,10 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=1, help="crushes run at a time, one process each (>= 1)")
     ap.add_argument("--md", default=None, help="write the Markdown report here")
     ap.add_argument("--from-csv", default=None, help="re-report a cost table written by an earlier run (no crushes are run)")
-    ap.add_argument("--config", default=None,
-                    help="workflow config (YAML): its crush block gives the production settings, and its paper "
-                         "figures are priced with the cost curve")
+    ap.add_argument("--config", nargs="+", default=None,
+                    help="workflow config (YAML; later files merged into earlier ones, as snakemake --configfile "
+                         "merges them): its crush block gives the production settings, and its paper figures are "
+                         "priced with the cost curve")
     ap.add_argument("--csv", default=None, help="write the cost table here")
     ap.add_argument("--fig", default=None, help="write the cost-vs-n_v plot to STEM.png and STEM.pdf")
     args = ap.parse_args(argv)
@@ -350,12 +325,7 @@ def main(argv=None):
         ap.error(f"--lam values must lie in [0, 0.85] (jamming), got {bad}")
     if args.jobs < 1:
         ap.error(f"--jobs must be an integer >= 1, got {args.jobs}")
-    config = None
-    if args.config:
-        import yaml
-
-        with open(args.config) as fh:
-            config = yaml.safe_load(fh)
+    config = load_config(*args.config) if args.config else None
     settings = production_settings(config)
     # the kernel first, on an otherwise idle machine
     kernel = bench_sweep.kernel_ns(args.kernel_nv, args.kernel_sweeps)

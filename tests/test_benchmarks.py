@@ -46,9 +46,10 @@ def _table(curves, nvs=(100, 200, 400)):
 
 def test_price_is_the_fitted_power_law_interpolated_in_lambda(paper):
     curves = {0.8: (1e-3, 2.0), 0.0: (4e-3, 2.0)}  # lambda = 0 costs 4x
-    plan, fitted = bench_crush.price_plan(_table(curves), paper)
+    plan, model = bench_crush.price_plan(_table(curves), paper)
     for lam, (c, a) in curves.items():
-        assert fitted[lam][0] == pytest.approx(a, rel=1e-9) and math.exp(fitted[lam][1]) == pytest.approx(c, rel=1e-9)
+        fitted = model.curves[lam]
+        assert fitted[0] == pytest.approx(a, rel=1e-9) and math.exp(fitted[1]) == pytest.approx(c, rel=1e-9)
     # at a measured lambda: the power law itself; in between: log-linear (lambda = 0.4 -> 2x)
     want = {0.0: 4e-3, 0.2: 4e-3 * 2**-0.5, 0.4: 2e-3, 0.6: 2e-3 * 2**-0.5, 0.8: 1e-3}
     for lam, c in want.items():

@@ -79,6 +79,7 @@ rule run_cost:
             }
         ),
         script="workflow/scripts/run_cost.py",
+        plan="bcm/plan.py",  # the cost model
     output:
         table=report(
             "results/tables/run_cost.csv",

@@ -5,7 +5,7 @@ n_steps from its summary) and writes results/tables/run_cost.csv and results/run
 crushes, wall time and CPU time (``cpu_time``: what the crush process used, so it leaves out
 any wait for a core; NaN for runs from before that record), share of the total wall time, median and longest crush, cells, sweeps per step, the runs
 with a step that stopped at the sweep cap (max_sweeps) before the peak, the largest overlap of an
-unbonded contact (a time-step check), and the fitted cost exponent (wall ∝ n_cells^a over the runs that failed). A run used by several figures
+unbonded contact (a time-step check), and the fitted cost exponent (wall ∝ n_cells^a over the runs that failed, bcm.plan.CostModel). A run used by several figures
 is counted once, under the first figure that uses it. The wall times are those of the runs'
 original computation (a cache hit carries the time its result took to compute), measured inside
 the crush loop: Python start-up and Numba loading (a few seconds per job) are not included.
@@ -30,9 +30,13 @@ advance), and in random orders (what Snakemake did without priorities), against 
 max(total / c, longest crush).
 """
 import os
+import sys
 
 import numpy as np
 import pandas as pd
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(snakemake.input.plan))))
+from bcm.plan import CostModel  # noqa: E402
 
 COLS = ["run", "wall_time", "total_sweeps", "n_steps", "n_cells", "status", "nonconverged_steps_to_peak",
         "max_overlap_over_d0", "peak_step", "sigma_p", "cpu_time"]
@@ -118,8 +122,9 @@ for fig, g in runs.groupby("figure", sort=False):
     ))
 table = pd.DataFrame(rows)
 failed = runs[(runs.status == "failed") & (runs.wall_time > 0)]
-if failed.n_cells.nunique() >= 2:
-    a, logc = np.polyfit(np.log(failed.n_cells), np.log(failed.wall_time), 1)
+model = CostModel.fit(failed.n_cells, np.zeros(len(failed)), failed.wall_time)
+if model is not None:
+    a = model.curves[0.0][0]
     fit = f"wall ∝ n_cells^{a:.2f} (least squares in log–log over the {len(failed)} runs that failed)"
 else:
     fit = "too few distinct sizes among the failed runs for a cost exponent"
