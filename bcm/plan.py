@@ -128,6 +128,12 @@ def crush_defaults():
     return defaults
 
 
+def make_crush_params(**fields):
+    """A :class:`bcm.brazilian.CrushParams` of ``fields``, e.g. to check a config's settings with
+    its ``validate()`` (the engine read as for :func:`crush_defaults`)."""
+    return engine_module("brazilian").CrushParams(**fields)
+
+
 def disk_size(d, **kwargs):
     """:func:`bcm.tessellation.disk_size`: (boundary, boundary_sides, n_v, d0) of a disk."""
     return engine_module("tessellation").disk_size(d, **kwargs)

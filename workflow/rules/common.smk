@@ -9,7 +9,14 @@ import sys
 
 import numpy
 
-from bcm.plan import FIGURES, LIMIT_FIGURES, PRIORITY_COST, READING_FACTORS, Plan
+from bcm.plan import (
+    FIGURES,
+    LIMIT_FIGURES,
+    PRIORITY_COST,
+    READING_FACTORS,
+    Plan,
+    make_crush_params,
+)
 
 
 def engine_sources(*roots):
@@ -105,7 +112,6 @@ def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
     or a bad value is one error naming it before any job, not an error row hours into a run.
     """
     from accuracy_plan import cfg_for_disk, workprecision_settings
-    from bcm.brazilian import CrushParams
 
     checks = []
     for label, disk in wp_disks.items():
@@ -118,7 +124,7 @@ def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
         checks.append((f"accuracy.stability.cases ({case['name']})", params, None))
     for where, base, over in checks:
         try:
-            CrushParams(**{**(base or {}), **(over or {})}).validate()
+            make_crush_params(**{**(base or {}), **(over or {})}).validate()
         except (TypeError, ValueError) as exc:
             raise ValueError(f"config key {where}: {exc}") from None
 
