@@ -277,11 +277,26 @@ def test_smoke_chain_runs_a_tiny_readings_study(wf):
     assert "never dropped" not in summary and "Fig 6 means are over the disks that failed only" in summary
 
 
+def test_work_precision_table_is_an_input_of_the_summary(wf):
+    """The summary quotes results/tables/work_precision.csv when it exists: a declared input then,
+    so a new or changed table reruns the summary (and nothing else: not the study itself)."""
+    wp = wf / "results/tables/work_precision.csv"
+    assert not wp.exists() and "Nothing to be done" in plan(wf)[1]
+    wp.write_text("")
+    try:
+        counts, out = plan(wf)
+    finally:
+        wp.unlink()
+    assert {r: n for r, n in counts.items() if r != "total"} == {"summary": 1, "all": 1}, out
+    assert re.search(r"^\s+input: .*results/tables/work_precision\.csv", out, re.M), out
+    assert "Nothing to be done" in plan(wf)[1]  # without the table: up to date again
+
+
 def test_full_config_plans_every_figure(wf):
     rc, out = smk(wf, "-n", "-c2", "--cache", "--config", "unused=1", check=False)  # unknown key -> error
     assert rc != 0 and "unused" in out
     wp = wf / "results/tables/work_precision.csv"
-    wp.write_text("")  # an (outdated) work-precision table: read by the summary, never rebuilt for it
+    wp.write_text("")  # a work-precision table newer than the study's sources: an input, not rebuilt
     try:
         _, out = smk(wf, "-n", "-c2")
     finally:
@@ -289,7 +304,7 @@ def test_full_config_plans_every_figure(wf):
     for f in FIGS:
         assert f"results/figures/{f}.pdf" in out
     assert "results/summary.md" in out and "results/run_cost.md" in out
-    assert "workprecision" not in out
+    assert not re.search(r"^workprecision\w*\s+\d+$", out, re.M)  # the study is not planned
     # 522 figure crushes; the LP bound only for the figures whose tables report it (Figs 5 and 6:
     # 6 + 99 disk and mu_s pairs); the readings study (602 crushes) is its own target
     assert re.search(r"^crush\s+522$", out, re.M) and re.search(r"^limit\s+105$", out, re.M)

@@ -43,12 +43,22 @@ rule figure:
         "../scripts/{wildcards.fig}.py"
 
 
+WORK_PRECISION = "results/tables/work_precision.csv"
+
+
 rule summary:
     input:
         tables=expand("results/tables/{fig}.csv", fig=["fig6", "fig7", "fig9"]),
         fig6="results/aggregate/fig6.parquet",
         lib="workflow/scripts/figlib.py",
         script="workflow/scripts/summary.py",
+        # An input when present (made by `snakemake -c2 workprecision`): the summary then states
+        # where the paper's solver regime puts sigma_p, and is rerun when the table changes. Only
+        # when present, so that the default target never runs the hour-long study for it; a table
+        # that exists is brought up to date first (delete it to leave the study out).
+        work_precision=lambda w: (
+            [WORK_PRECISION] if os.path.exists(WORK_PRECISION) else []
+        ),
     output:
         report(
             "results/summary.md",
@@ -62,14 +72,10 @@ rule summary:
         "../envs/bcm.yaml"
     params:
         stats=config["stats"],
-        # Read when present (made by `snakemake -c2 workprecision`): the summary then states where
-        # the paper's solver regime puts sigma_p. A param, not an input, so that an outdated table
-        # never pulls the hour-long work-precision study into the default target; after
-        # rerunning that study, `snakemake -c2 --forcerun summary` updates the summary.
-        work_precision="results/tables/work_precision.csv",
-        # Likewise the readings study's table (`snakemake -c2 readings`, committed in results/):
-        # the summary compares this config's reading with the others; a param, so the default
-        # target never runs the study's 602 crushes.
+        # Read when present: the readings study's table (`snakemake -c2 readings`, committed in
+        # results/), with which the summary compares this config's reading. A param, not an input,
+        # so that the default target never runs the study's 602 crushes; after rerunning the
+        # study, `snakemake -c2 --forcerun summary` updates the summary.
         readings="results/tables/readings.csv",
     script:
         "../scripts/summary.py"

@@ -87,8 +87,8 @@ regime = (
     f"NLGS converged to tol {cfg.p_tol:g} ({cfg.p_norm} norm), load step {cfg.p_load_step:g} sigma_c per step."
 )
 lines += ["", "## Solver regime: ours and the paper's", "", regime, ""]
-if os.path.exists(snakemake.params.work_precision):
-    wp = pd.read_csv(snakemake.params.work_precision)
+if snakemake.input.work_precision:
+    wp = pd.read_csv(snakemake.input.work_precision[0])
     ref = wp[wp.knob == "reference"].set_index("disk").sigma_p_over_sigma_c
     dft = wp[wp.knob == "default"]
     lines.append(
