@@ -24,6 +24,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+import snakemake  # noqa: F401  (a declared test dependency: without it, fail at collection, not skip)
 from conftest import copy_project
 
 REPO = Path(__file__).resolve().parents[1]
@@ -34,8 +35,6 @@ OUTPUTS = ("summary.json", "series.parquet", "network.parquet", "bonds.parquet")
 TO_CACHE = "will be written to global between-workflow cache"
 STORED = re.compile(r"Moving output file (results/crush/\S+?)/run\.summary\.json to cache\.")
 ENTRY = re.compile(r"^[0-9a-f]{64}[._]")
-
-pytestmark = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
 
 
 def env(wf, cache):

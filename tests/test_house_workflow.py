@@ -1,8 +1,10 @@
 """The workflow's joints with the engine and the benchmarks: one crush plan (bcm/plan.py), made
-without importing the engine's numerics, the same for `snakemake` and benchmarks/bench_crush.py."""
+without importing the engine's numerics, the same for `snakemake` and benchmarks/bench_crush.py;
+and the workflow tests, which need Snakemake and say so."""
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -128,3 +130,20 @@ def test_dry_run_needs_no_engine(tmp_path):
     rc, out = dry_run(wf, *configfile_args("smoke"), env=env)
     assert rc == 0, out[-3000:]
     assert re.search(r"^crush\s+39$", out, re.M), out[-3000:]
+
+
+def test_workflow_tests_fail_without_snakemake(tmp_path):
+    """Snakemake is a declared test dependency: without it the workflow tests fail at collection,
+    naming it, instead of skipping silently."""
+    shadow = tmp_path / "snakemake"
+    shadow.mkdir()
+    (shadow / "__init__.py").write_text('raise ImportError("snakemake is not installed (hidden by the test)")\n')
+    path = [d for d in os.environ.get("PATH", "").split(os.pathsep)
+            if d and not shutil.which("snakemake", path=d)]
+    env = dict(os.environ, PYTHONPATH=str(tmp_path), PATH=os.pathsep.join(path))
+    p = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider",
+                        "tests/test_workflow.py", "tests/test_faults.py"], cwd=REPO, env=env,
+                       capture_output=True, text=True)
+    out = p.stdout + p.stderr
+    assert p.returncode != 0 and "skipped" not in out, out[-3000:]
+    assert out.count("snakemake is not installed (hidden by the test)") >= 2, out[-3000:]

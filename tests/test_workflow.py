@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import snakemake  # noqa: F401  (a declared test dependency: without it, fail at collection, not skip)
 from conftest import copy_project
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,8 +27,6 @@ SMOKE = ["--configfile", "config/smoke.yaml"]
 SMOKE_CRUSHES = 39  # the smoke config's figure crushes (the default target)
 SMOKE_READING_CRUSHES = 56  # its tiny readings study (target `readings`)
 FROM_CACHE = "will be obtained from global between-workflow cache"
-
-pytestmark = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
 
 
 def smk(wf, *args, check=True):
@@ -324,7 +323,8 @@ def test_lint_and_snakefmt():
 
 
 def test_slurm_profile_dry_runs(wf):
-    pytest.importorskip("snakemake_executor_plugin_slurm")
+    pytest.importorskip("snakemake_executor_plugin_slurm",
+                        reason="the SLURM executor plugin is optional (the workflow extra), not a test dependency")
     smk(wf, "-n", "--workflow-profile", "profiles/slurm", *SMOKE)  # raises unless the dry run succeeds
     _, out = smk(wf, "-n", "--workflow-profile", "profiles/slurm")
     assert re.search(r"^crush\s+522$", out, re.M)
