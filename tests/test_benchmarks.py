@@ -8,8 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import re
-
 import pytest
 import yaml
 
@@ -115,27 +113,34 @@ def test_post_peak_bench_with_a_config_reproduces_the_workflows_crush(paper, tmp
     assert err.value.code == 2 and "--pairs" in capsys.readouterr().err
 
 
-KERNEL_BEFORE_ONE_POINT_FAST_PATH = "e4645c2"  # the last commit whose one-point units always ran local_point
+def test_kernel_matches_the_stored_kernel_before_the_one_point_fast_path():
+    # This tree's kernel against the kernel before one-point units got the closed-sticking fast
+    # path (r - W⁻¹ ũ with a packed 2×2 inverse), stored with the state it ran on in
+    # tests/data/kernel_reference.json (tests/data/make_kernel_reference.py says how): another
+    # evaluation of the same local solution, so after 60 sweeps on a point-law disk (every bond
+    # element a one-point unit) the impulses differ at round-off only; a wrong fast path (another
+    # case, another solution) would differ at O(1).
+    import json
+
+    sys.path.insert(0, str(REPO / "tests/data"))
+    import make_kernel_reference as ref
+
+    from bcm.solver import nlgs
+
+    doc = json.loads((REPO / "tests/data/kernel_reference.json").read_text())
+    assert (doc["kernel_commit"], doc["bond_law"], doc["sweeps"]) == (ref.REV, "point", ref.SWEEPS)
+    inputs = {k: np.array(v["values"], dtype=v["dtype"]).reshape(v["shape"]) for k, v in doc["inputs"].items()}
+    assert (inputs["npts"] == 1).all()  # the point law: one-point units only
+    r, _, out = ref.sweep(nlgs, inputs, doc["vscale"], None)
+    assert out[0] == doc["sweeps_done"] == ref.SWEEPS
+    want = np.array(doc["r"]).reshape(r.shape)
+    rel = np.max(np.abs(r - want)) / np.max(np.abs(want))
+    assert 0 < rel < 1e-9, rel  # not bit-identical (the fast path runs), equal to round-off
 
 
-def test_kernel_ab_bench_finds_the_one_point_fast_path_equal_to_round_off(capsys):
-    # The kernel of this tree against the kernel before one-point units got the closed-sticking fast
-    # path (r - W⁻¹ ũ with a packed 2×2 inverse): another evaluation of the same local solution, so
-    # after 60 sweeps on a point-law disk (every bond element a one-point unit) the impulses differ
-    # at round-off only; a wrong fast path (another case, another solution) would differ at O(1).
-    import subprocess
-
+def test_kernel_ab_bench_rejects_bad_flags(capsys):
     import bench_kernel_ab
 
-    known = subprocess.run(["git", "-C", str(REPO), "cat-file", "-e", f"{KERNEL_BEFORE_ONE_POINT_FAST_PATH}^{{commit}}"])
-    if known.returncode != 0:
-        pytest.skip("a clone without that commit (shallow)")
-    assert bench_kernel_ab.main(["--base", KERNEL_BEFORE_ONE_POINT_FAST_PATH, "--nv", "40", "--sweeps", "20",
-                                 "--repeats", "1", "--bond-law", "point"]) == 1
-    out = capsys.readouterr().out
-    m = re.search(r"bit-identical impulses and velocities after 60 sweeps: False \(largest impulse difference ([0-9.e+-]+) ", out)
-    assert m and float(m.group(1)) < 1e-9, out
-    assert "(order None)" in out and "this tree (order None)" in out
     with pytest.raises(SystemExit) as err:
         bench_kernel_ab.main(["--base", "no-such-revision"])
     assert "--base" in str(err.value)
@@ -144,46 +149,72 @@ def test_kernel_ab_bench_finds_the_one_point_fast_path_equal_to_round_off(capsys
     assert err.value.code == 2 and "--nv" in capsys.readouterr().err
 
 
-def _proc_children_listed():
-    import os
+BLOCKED_WORKER = """
+import os
+import sys
+import time
 
-    return Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").exists()
+sys.path.insert(0, {bench!r})
+import bench_crush
 
 
-@pytest.mark.skipif(not _proc_children_listed(), reason="reads a process's children from /proc/PID/task/PID/children (Linux)")
+def blocked(task):
+    # a crush that announces itself and never ends: the kill lands while every worker is in it
+    open(os.path.join({out!r}, f"worker-{{os.getpid()}}"), "w").close()
+    time.sleep(600)
+
+
+if __name__ == "__main__":
+    bench_crush.one = blocked  # the spawned workers find it in this script (their __mp_main__)
+    bench_crush.main(["--nv", "20", "30", "--jobs", "2", "--kernel-nv", "20", "--kernel-sweeps", "1",
+                      "--reference-nv", "--md", os.path.join({out!r}, "b.md"),
+                      "--csv", os.path.join({out!r}, "b.csv")])
+"""
+
+
+def _running(pid):
+    """Whether process ``pid`` runs (a zombie, exited but not yet reaped, does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1][0] != "Z"
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads a process's state from /proc/PID/stat (Linux)")
 def test_killing_the_crush_bench_ends_its_worker_processes(tmp_path):
     # SIGTERM to the parent alone (what `kill PID` or a scheduler's cancel sends) must not leave
-    # the --jobs workers crushing on, orphaned.
+    # the --jobs workers crushing on, orphaned. The workers run a crush that never ends and write
+    # a file when they start it, so the kill lands at a known point: both workers inside a crush.
+    import contextlib
     import os
     import signal
     import subprocess
     import time
 
-    proc = subprocess.Popen([sys.executable, str(REPO / "benchmarks/bench_crush.py"), "--nv", "2000", "4000",
-                             "--jobs", "2", "--md", str(tmp_path / "b.md"), "--csv", str(tmp_path / "b.csv")],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    children_file = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
-
-    def workers():
-        # the spawned pool workers (the resource tracker, also a child, is not one)
-        pids = [int(p) for p in children_file.read_text().split()] if children_file.exists() else []
-        return [p for p in pids if b"--multiprocessing-fork" in Path(f"/proc/{p}/cmdline").read_bytes()]
-
-    deadline = time.time() + 120
-    while len(workers()) < 2 and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.2)
-    pids = workers()
-    assert len(pids) == 2, "the bench did not start its two workers"
-    os.kill(proc.pid, signal.SIGTERM)
-    assert proc.wait(timeout=30) == 128 + signal.SIGTERM
-    deadline = time.time() + 30
-    alive = pids
-    while alive and time.time() < deadline:
-        alive = [p for p in alive if Path(f"/proc/{p}").exists()
-                 and Path(f"/proc/{p}/stat").read_text().split(") ")[1][0] != "Z"]
-        time.sleep(0.2)
-    assert not alive, f"worker processes {alive} outlived the killed bench"
-    assert not (tmp_path / "b.md").exists() and not (tmp_path / "b.csv").exists()
+    script = tmp_path / "bench.py"
+    script.write_text(BLOCKED_WORKER.format(bench=str(REPO / "benchmarks"), out=str(tmp_path)))
+    err = tmp_path / "err.log"
+    with open(err, "w") as fh:
+        proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.DEVNULL, stderr=fh)
+    workers = lambda: [int(p.name.split("-")[1]) for p in tmp_path.glob("worker-*")]  # noqa: E731
+    try:
+        deadline = time.monotonic() + 300  # two spawned interpreters importing the engine, on a busy machine
+        while len(workers()) < 2:
+            assert proc.poll() is None, err.read_text()[-3000:]
+            assert time.monotonic() < deadline, "the bench did not start its two workers"
+            time.sleep(0.1)
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+        deadline = time.monotonic() + 60
+        while any(_running(p) for p in workers()) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not [p for p in workers() if _running(p)], f"worker processes {workers()} outlived the killed bench"
+        assert not (tmp_path / "b.md").exists() and not (tmp_path / "b.csv").exists()
+    finally:  # whatever failed, leave no process of this test behind
+        for pid in [proc.pid] + [p for p in workers() if _running(p)]:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        proc.wait()
 
 
 def test_limit_bench_finds_both_lp_methods_agree_and_rejects_bad_flags(capsys):
