@@ -63,7 +63,6 @@ from __future__ import annotations
 
 import copy
 import math
-import sys
 import time
 from dataclasses import asdict, dataclass, field, fields, replace
 
@@ -71,6 +70,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
+from .progress import ProgressLine
 from .params import CRUSH, CRUSH_SOLVER, CRUSH_SOLVER_FIELDS, check
 from .scenes import Control, InputError, Material, Scene, SolverSettings, Wall
 from .simulation import Simulation, critical_flags
@@ -240,39 +240,6 @@ def _snapshot(sim: Simulation, label: str, step: int):
     )
 
 
-class _Progress:
-    """Status on stderr: one refreshed line on a terminal (every 0.5 s); in a
-    log (not a terminal) a plain line at the start, every 10 s and at the end."""
-
-    def __init__(self, enabled: bool):
-        self.enabled = enabled and sys.stderr is not None
-        self.tty = self.enabled and sys.stderr.isatty()
-        self.every = 0.5 if self.tty else 10.0
-        self.last = -np.inf
-        self.pending = ""
-
-    def show(self, text: str):
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if now - self.last >= self.every:
-            sys.stderr.write("\r" + text[:120].ljust(120) if self.tty else text + "\n")
-            sys.stderr.flush()
-            self.last = now
-            self.pending = ""
-        else:
-            self.pending = text
-
-    def close(self):
-        if not self.enabled:
-            return
-        if self.tty:
-            sys.stderr.write("\r" + self.pending[:120].ljust(120) + "\n" if self.pending else "\n")
-        elif self.pending:
-            sys.stderr.write(self.pending + "\n")
-        sys.stderr.flush()
-
-
 @dataclass
 class _RunState:
     """What the crush loop accumulates (copied with the simulation at a checkpoint)."""
@@ -320,7 +287,7 @@ def crush(tess, params: CrushParams | None = None, *, progress: bool = False, ob
     status = "max_steps"
     t_start = time.perf_counter()
     cpu_start = time.process_time()  # this process's CPU time: the cost, whatever else runs on the cores
-    bar = _Progress(progress)
+    bar = ProgressLine(progress)
     capped_from = None  # (checkpoint of sim and run state) while the post-peak cap is on
     cap_allowed = params.post_peak_sweeps is not None
     rearm_above = -np.inf  # after a rewind a break starts the cap only past a new peak above this

@@ -17,10 +17,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import os
 import sys
-import time
 from pathlib import Path
 
 from . import __version__
@@ -29,6 +27,7 @@ from .cli_common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, TES
                          check_out, check_tessellation_input, flag_of, generate_from_args, integer,
                          tessellation_from_args)
 from .params import CRUSH, field_kinds
+from .progress import ProgressLine
 
 # ---------------------------------------------------------------- the crush flags
 
@@ -117,35 +116,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ---------------------------------------------------------------- helpers
-
-class _StatusLine:
-    """A status line on stderr, refreshed at most every ``every`` seconds."""
-
-    def __init__(self, enabled: bool, every: float = 0.5):
-        self.enabled = enabled and sys.stderr is not None
-        self.every, self.last, self.text, self.pending = every, -math.inf, None, False
-
-    def __call__(self, text: str):
-        if not self.enabled:
-            return
-        self.text, self.pending = text, True
-        now = time.perf_counter()
-        if now - self.last >= self.every:
-            self._write()
-            self.last = now
-
-    def _write(self):
-        sys.stderr.write("\r" + self.text[:120].ljust(120))
-        sys.stderr.flush()
-        self.pending = False
-
-    def close(self):
-        if self.enabled and self.text is not None:
-            if self.pending:  # show the last state
-                self._write()
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-
 
 def _meta(kind: str) -> dict:
     return {"kind": kind, "version": __version__}
@@ -258,7 +228,7 @@ def cmd_run(args) -> int:
         sim = scene.compile()  # validates, then builds the arrays
     except ValueError as exc:  # InputError included
         raise CLIError(str(exc)) from exc
-    status = _StatusLine(not args.quiet)
+    status = ProgressLine(not args.quiet)
     try:
         series, bodies, bonds, summary = run_scene(sim, steps, progress=status)
     finally:
