@@ -19,7 +19,8 @@ ACC_ST = ACC["stability"]
 ACC_ST_CASES = {c["name"]: c for c in stability_cases(ACC_ST)}
 # the engine the study runs and the study's own code (workflow/scripts: accuracy_lib, accuracy_plan)
 ACC_ENGINE = engine_sources("brazilian", "tessellation", "limit", "io") + [
-    os.path.join("workflow", "scripts", f) for f in ("accuracy_lib.py", "accuracy_plan.py")
+    os.path.join("workflow", "scripts", f)
+    for f in ("accuracy_lib.py", "accuracy_plan.py")
 ]
 ACC_WP_CFG = {k: v for k, v in ACC_WP.items() if k not in ("disk_sets", "disk_set")}
 
