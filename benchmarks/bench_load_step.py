@@ -9,7 +9,7 @@ agree within ``--within`` (0.5 %) at every μs.
 
     python benchmarks/bench_load_step.py [--config config/config.yaml] [--nv 200] [--lam 0.8]
         [--seed 1] [--mu 0 0.3] [--laws side-plastic side-brittle point point-plastic]
-        [--steps 4e-3 2e-3 1e-3 5e-4] [--csv FILE]
+        [--steps 4e-3 2e-3 1e-3 5e-4] [--tol X] [--csv FILE]
 
 docs/model.md ("Bond laws and the load step") reports its default run.
 """
@@ -46,14 +46,19 @@ def main(argv=None):
     ap.add_argument("--within", type=float, default=0.005)
     ap.add_argument("--max-stress-ratio", type=float, default=30.0,
                     help="censoring load (sigma_c d) of these runs; above every peak of the plastic laws")
+    ap.add_argument("--tol", type=float, help="solver tolerance of these runs (default: the config's)")
     ap.add_argument("--csv", help="write the per-run table here")
     args = ap.parse_args(argv)
     if len(args.steps) < 2 or any(s <= 0 or s > 0.5 for s in args.steps):
         ap.error("--steps: at least two load steps in (0, 0.5]")
+    if args.tol is not None and not 0.0 < args.tol <= 0.5:
+        ap.error(f"--tol must be > 0 and <= 0.5, got {args.tol}")
     with open(args.config) as fh:
         config = yaml.safe_load(fh)
     base = {k: v for k, v in config["crush"].items() if k in CrushParams.names()}
     base.update(post_peak_sweeps=None, max_stress_ratio=args.max_stress_ratio)
+    if args.tol is not None:
+        base["tol"] = args.tol
     tess = generate(config["d"], n_v=args.nv, lam=args.lam, seed=args.seed, pole=config["pole"],
                     boundary_sides=config.get("boundary_sides"))
     steps = sorted(args.steps, reverse=True)
