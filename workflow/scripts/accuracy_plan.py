@@ -21,7 +21,6 @@ def disk_label(spec: dict) -> str:
     return f"nv{s['n_v']}_lam{s['lam']:g}_s{s['seed']}"
 
 
-
 @dataclass
 class Setting:
     knob: str  # "reference", "refinement", "default", "paper", a knob name or "joint"
