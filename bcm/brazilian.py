@@ -64,81 +64,16 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 import pandas as pd
 
 from . import __version__
 from .progress import ProgressLine
-from .params import CRUSH, CRUSH_SOLVER, CRUSH_SOLVER_FIELDS, check
+from .params import CrushParams  # noqa: F401 (bcm.brazilian.CrushParams: the crush's parameters)
 from .scenes import Control, InputError, Material, Scene, SolverSettings, Wall
 from .simulation import Simulation, critical_flags
-
-
-@dataclass
-class CrushParams:
-    """Parameters of a Brazilian crush (SI units). See module docstring.
-
-    Each field's meaning and range: :data:`bcm.params.CRUSH`; :meth:`validate`, the flags of
-    ``bcm crush`` and the workflow's config schema are built from it. The solver defaults are
-    :data:`bcm.params.CRUSH_SOLVER` (why they differ from a bare scene's: there).
-    """
-
-    sigma_c: float = Material.sigma_c  # Pa, tensile strength of a side
-    mu_s: float = Material.mu_s  # friction of bonded and broken sides
-    bond_law: str = Material.bond_law  # one of scenes.BOND_LAWS (bcm.simulation, "Bond laws")
-    platen_friction: float = 0.3  # platen–cell friction (not given by the paper)
-    density: float = 2500.0  # kg/m³ of the cells
-    loading: str = "spring"  # "spring" | "velocity"
-    load_step: float = 2e-3  # spring: Δ(F/d)/σc per step while the disk is rigid
-    strain_step: float = 2e-5  # velocity: platen displacement per step / d
-    spring_period: float = 40.0  # steps per oscillation period of a disk-mass body on the loading spring
-    platen_mass_ratio: float = 1.0  # platen mass / disk mass
-    dt: float | None = None  # s; default dt_factor · d0 · sqrt(density/σc)
-    dt_factor: float = 0.01
-    break_velocity_factor: float = 0.3  # break speed / driver speed
-    tol: float = CRUSH_SOLVER.tol  # Quad norm
-    norm: str = CRUSH_SOLVER.norm
-    relax: float = CRUSH_SOLVER.relax  # NLGS over-relaxation (1 = plain NLGS)
-    order: str = CRUSH_SOLVER.order  # NLGS contact order: "interleaved" | "storage"
-    accel: str = CRUSH_SOLVER.accel  # "nncg": NNCG on top of the sweeps; "none": plain NLGS, the paper's
-    max_sweeps: int = CRUSH_SOLVER.max_sweeps
-    check_every: int = CRUSH_SOLVER.check_every
-    strict: bool = CRUSH_SOLVER.strict
-    alert_factor: float = 0.05  # alert distance / d0
-    stop_fraction: float = 0.5  # stop once σ_F < stop_fraction · peak and the bond graph split
-    # The disk has fractured when its bond graph holds two fragments of at least this fraction of
-    # the cells each; σp is the largest σ_F up to that step (module docstring, "Failure").
-    fracture_fraction: float = 0.1
-    # Past the peak: right after a step that broke a bond, or once a bond has broken
-    # and σ_F is post_peak_drop below the running peak, cap NLGS at post_peak_sweeps
-    # per step (None: never). The capped steps only carry the run to the failure
-    # test: should a capped step's σ_F come within post_peak_drop of the peak, the
-    # run rewinds to where the cap began and goes on uncapped (a break re-arms the
-    # cap only past a new peak, a drop at once), so no capped step is ever the peak.
-    # post_peak_start="below_peak" waits for the drop instead of the break.
-    # benchmarks/bench_post_peak.py measures that σp is unchanged
-    # (docs/performance.md#the-post-peak-cap): with "break", a margin of 0.01 let one
-    # capped step hide a later peak on 1 of 16 disks (-0.06 %); 0.02 changed none of 36.
-    post_peak_sweeps: int | None = None
-    post_peak_drop: float = 0.02
-    post_peak_start: str = "break"
-    full_curve: bool = False  # run to max_strain instead of stopping after failure
-    max_strain: float = 0.05  # end of a full curve (and of any velocity-mode run)
-    max_stress_ratio: float = 30.0  # spring mode: give up when the spring force exceeds this × σc d
-    max_steps: int = 200000
-    snapshots: bool = False  # record the contact network at the peak and just before rupture
-
-    def validate(self):
-        """Check every field against :data:`bcm.params.CRUSH` (:class:`~bcm.scenes.InputError`
-        naming it); the fields the solver takes are named ``solver.<field>``, as in a scene."""
-        check(self, {k: v for k, v in CRUSH.items() if k not in CRUSH_SOLVER_FIELDS})
-        check(self, {k: CRUSH[k] for k in CRUSH_SOLVER_FIELDS}, "solver.")
-
-    @classmethod
-    def names(cls):
-        return [f.name for f in fields(cls)]
 
 
 @dataclass

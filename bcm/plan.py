@@ -6,25 +6,21 @@ prices the same crushes (:meth:`Plan.crushes`) with :class:`CostModel`, the one 
 which also gives the workflow's scheduling priorities (:data:`PRIORITY_COST`).
 
 Planning runs no simulation, so it must not need the numerical engine: a broken kernel or a
-missing Numba must not stop ``snakemake -n``. The two facts it takes from the engine, the
-defaults of :class:`bcm.brazilian.CrushParams` and the cell count of a disk of given cell size
-(:func:`bcm.tessellation.disk_size`, the polygon's area), are read from those modules imported
-with Numba and the engine's other modules standing in (:func:`engine_module`): their code, not a
-copy of it, and none of the kernels runs.
+missing Numba must not stop ``snakemake -n``. The two facts it needs, the defaults of
+:class:`~bcm.params.CrushParams` and the cell count of a disk of given cell size
+(:func:`bcm.disk.disk_size`, the polygon's area), live in modules that import no kernel.
 """
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
-import importlib.abc
-import importlib.machinery
 import json
 import math
-import sys
-import types
 
 import numpy as np
+
+from .disk import disk_size  # noqa: F401 (bcm.plan.disk_size, for the workflow)
+from .params import CrushParams
 
 FIGURES = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
 # The figures whose tables report the limit-analysis bound next to sigma_p; the LP is its own
@@ -32,111 +28,15 @@ FIGURES = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
 LIMIT_FIGURES = ("fig5", "fig6")
 READING_FACTORS = ("bond_law", "pole", "platen_friction", "regime")
 
-# The bcm modules planning reads (their code runs); every other bcm module and Numba stand in.
-PLANNING_READS = ("params", "scenes", "brazilian", "tessellation")
-
-
-def _stand_in(*args, **kwargs):
-    """Any name of a module that stands in: a decorator returns the function it decorates
-    (``@njit``, ``@njit(cache=True)``), any other call returns the stand-in."""
-    if len(args) == 1 and not kwargs and isinstance(args[0], types.FunctionType):
-        return args[0]
-    return _stand_in
-
-
-class _StandInModule(types.ModuleType):
-    def __getattr__(self, name):
-        if name.startswith("__"):
-            raise AttributeError(name)
-        return _stand_in
-
-
-class _StandIns(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Imports Numba and the bcm modules outside PLANNING_READS as stand-ins."""
-
-    @staticmethod
-    def covers(name):
-        top, _, rest = name.partition(".")
-        return top == "numba" or (top == "bcm" and rest != "" and rest.split(".")[0] not in PLANNING_READS)
-
-    def find_spec(self, name, path=None, target=None):
-        if self.covers(name):
-            return importlib.machinery.ModuleSpec(name, self, is_package=True)
-        return None
-
-    def create_module(self, spec):
-        return _StandInModule(spec.name)
-
-    def exec_module(self, module):
-        pass
-
-
-@contextlib.contextmanager
-def _with_stand_ins():
-    """Import under stand-ins, then leave sys.modules and the bcm package as they were: the
-    engine imported later in this process is the real one."""
-    finder = _StandIns()
-    before = dict(sys.modules)
-    for name in [n for n in sys.modules if finder.covers(n)]:
-        del sys.modules[name]
-    sys.meta_path.insert(0, finder)
-    try:
-        yield
-    finally:
-        sys.meta_path.remove(finder)
-        for name in [n for n in sys.modules if n not in before and (n.startswith("bcm.") or finder.covers(n))]:
-            del sys.modules[name]
-        sys.modules.update({n: m for n, m in before.items() if finder.covers(n) or n.startswith("bcm.")})
-        package = sys.modules.get("bcm")
-        for name in PLANNING_READS + tuple(n.split(".")[1] for n in before if n.startswith("bcm.")):
-            if f"bcm.{name}" in sys.modules:
-                setattr(package, name, sys.modules[f"bcm.{name}"])
-        for name in list(vars(package)):
-            if isinstance(getattr(package, name), types.ModuleType) and f"bcm.{name}" not in sys.modules:
-                delattr(package, name)
-
-
-_READ = {}
-
-
-def engine_module(name):
-    """Module ``bcm.<name>`` (one of PLANNING_READS): the one already imported in this process,
-    else its code run with Numba and the other engine modules standing in (njit functions stay
-    plain Python, never called by planning), kept apart from the real engine's import."""
-    if name not in PLANNING_READS:
-        raise ValueError(f"planning reads only bcm.{', bcm.'.join(PLANNING_READS)}, not bcm.{name}")
-    real = sys.modules.get(f"bcm.{name}")
-    if real is not None and not isinstance(real, _StandInModule):
-        return real
-    if name not in _READ:
-        import importlib
-
-        with _with_stand_ins():
-            _READ[name] = importlib.import_module(f"bcm.{name}")
-    return _READ[name]
-
-
 def crush_defaults():
-    """Every :class:`bcm.brazilian.CrushParams` field with its default, in field order."""
-    defaults = dict(vars(engine_module("brazilian").CrushParams()))
-    for name, value in defaults.items():
-        if value is not None and not isinstance(value, (bool, int, float, str)):
-            raise TypeError(
-                f"CrushParams.{name} defaults to {value!r}, not a number, string or None: its default "
-                "comes from a module planning does not read (add it to bcm.plan.PLANNING_READS)"
-            )
-    return defaults
+    """Every :class:`~bcm.params.CrushParams` field with its default, in field order."""
+    return dict(vars(CrushParams()))
 
 
 def make_crush_params(**fields):
-    """A :class:`bcm.brazilian.CrushParams` of ``fields``, e.g. to check a config's settings with
-    its ``validate()`` (the engine read as for :func:`crush_defaults`)."""
-    return engine_module("brazilian").CrushParams(**fields)
-
-
-def disk_size(d, **kwargs):
-    """:func:`bcm.tessellation.disk_size`: (boundary, boundary_sides, n_v, d0) of a disk."""
-    return engine_module("tessellation").disk_size(d, **kwargs)
+    """A :class:`~bcm.params.CrushParams` of ``fields``, e.g. to check a config's settings with
+    its ``validate()``."""
+    return CrushParams(**fields)
 
 
 def load_config(*paths):

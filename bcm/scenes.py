@@ -24,7 +24,8 @@ import yaml
 
 from .geometry import is_convex_ccw, mass_properties
 from .params import BOND_LAWS  # noqa: F401 (bcm.scenes.BOND_LAWS, as the scene format names the laws)
-from .params import MATERIAL, SCENE_SOLVER, SOLVER, InputError, check
+from .params import Material  # noqa: F401 (bcm.scenes.Material, as the scene format names it)
+from .params import SCENE_SOLVER, SOLVER, InputError, check
 from .params import check_number as _finite_number
 from .params import require as _require
 from .simulation import Simulation, body_radius
@@ -83,20 +84,6 @@ class Wall:
 
 
 POINT_LAWS = ("point", "point-plastic")  # a side is two one-point bond units
-
-
-@dataclass
-class Material:
-    """σc (Pa): tensile strength of a bonded side; μs: friction of bonded and broken sides;
-    bond_law: how a bonded side resists and loses its cohesion, one of :data:`BOND_LAWS`
-    (see :mod:`bcm.simulation` for each law)."""
-
-    sigma_c: float = 1e7
-    mu_s: float = 0.3
-    bond_law: str = "side-plastic"
-
-    def validate(self):
-        check(self, MATERIAL, "material.")
 
 
 @dataclass

@@ -97,19 +97,19 @@ def test_plan_needs_no_engine_and_equals_the_engines():
         assert without[name]["n_v"] == {t: int(plan.n_v(t)) for t in plan.tess}
 
 
-def test_planning_leaves_the_real_engine_to_later_imports():
-    """Planning reads bcm.brazilian and bcm.tessellation with the numerics standing in; an import
-    of the engine afterwards in the same process gets the real modules, Numba kernels and all."""
+def test_planning_imports_no_engine_module():
+    """Planning (the CrushParams defaults, a disk's cell count, a whole plan) imports neither Numba
+    nor any engine module; the engine imported afterwards in the same process is the real one."""
     code = (
-        "import sys, types\n"
+        "import sys\n"
         "import bcm.plan\n"
         "bcm.plan.crush_defaults(); bcm.plan.disk_size(0.01, d0=0.001)\n"
-        "assert 'numba' not in sys.modules and 'bcm.brazilian' not in sys.modules\n"
-        "import bcm.brazilian, bcm.tessellation\n"
+        "bcm.plan.make_crush_params(mu_s=0.5).validate()\n"
+        "loaded = sorted(n for n in sys.modules if n == 'numba' or n.startswith('numba.') or n.startswith('bcm.'))\n"
+        "assert loaded == ['bcm.disk', 'bcm.params', 'bcm.plan'], loaded\n"
+        "import bcm.brazilian\n"
         "from bcm import solver\n"
-        "assert not [n for n, m in sys.modules.items() if isinstance(m, bcm.plan._StandInModule)]\n"
-        "assert type(sys.modules['numba']) is types.ModuleType and hasattr(solver.nlgs, 'py_func')\n"
-        "bcm.brazilian.CrushParams().validate()\n"
+        "assert hasattr(solver.nlgs, 'py_func') and bcm.brazilian.CrushParams is bcm.plan.CrushParams\n"
     )
     p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr[-3000:]
