@@ -28,15 +28,10 @@ FIGURES = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
 LIMIT_FIGURES = ("fig5", "fig6")
 READING_FACTORS = ("bond_law", "pole", "platen_friction", "regime")
 
+
 def crush_defaults():
     """Every :class:`~bcm.params.CrushParams` field with its default, in field order."""
     return dict(vars(CrushParams()))
-
-
-def make_crush_params(**fields):
-    """A :class:`~bcm.params.CrushParams` of ``fields``, e.g. to check a config's settings with
-    its ``validate()``."""
-    return CrushParams(**fields)
 
 
 def load_config(*paths):

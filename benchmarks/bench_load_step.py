@@ -27,6 +27,7 @@ import yaml
 # this repository's bcm/, whatever bcm is installed
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from bcm.brazilian import CrushParams, crush  # noqa: E402
+from bcm.params import InputError  # noqa: E402
 from bcm.scenes import BOND_LAWS  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
@@ -51,14 +52,16 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if len(args.steps) < 2 or any(s <= 0 or s > 0.5 for s in args.steps):
         ap.error("--steps: at least two load steps in (0, 0.5]")
-    if args.tol is not None and not 0.0 < args.tol <= 0.5:
-        ap.error(f"--tol must be > 0 and <= 0.5, got {args.tol}")
     with open(args.config) as fh:
         config = yaml.safe_load(fh)
     base = {k: v for k, v in config["crush"].items() if k in CrushParams.names()}
     base.update(post_peak_sweeps=None, max_stress_ratio=args.max_stress_ratio)
     if args.tol is not None:
         base["tol"] = args.tol
+    try:  # the ranges of CrushParams, before any crush runs
+        CrushParams(**base).validate()
+    except InputError as exc:
+        ap.error(str(exc))
     tess = generate(config["d"], n_v=args.nv, lam=args.lam, seed=args.seed, pole=config["pole"],
                     boundary_sides=config.get("boundary_sides"))
     steps = sorted(args.steps, reverse=True)

@@ -42,7 +42,7 @@ from bcm.brazilian import CrushParams, InputError, crush  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_crush import production_settings  # noqa: E402
+from bench_crush import _atomic, production_settings  # noqa: E402
 
 
 def main(argv=None):
@@ -117,7 +117,7 @@ def main(argv=None):
                   f"rewinds {r['rewinds']}  broken at peak {r['broken_at_peak']}", flush=True)
     df = pd.DataFrame(rows)
     if args.csv:
-        df.to_csv(args.csv, index=False)
+        _atomic(args.csv, lambda path: df.to_csv(path, index=False))
     unc = df[df.setting == "uncapped"]
     base, base_sw = unc.wall_time.sum(), unc.total_sweeps.sum()
     parts = []

@@ -249,6 +249,9 @@ def test_load_step_bench_tells_a_converged_law_from_one_that_is_not(tmp_path, ca
     with pytest.raises(SystemExit) as err:
         bench_load_step.main(["--steps", "1e-3"])
     assert err.value.code == 2 and "--steps" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as err:  # a tolerance out of CrushParams's range, before any crush
+        bench_load_step.main(["--config", str(REPO / "config/config.yaml"), "--tol", "0.9"])
+    assert err.value.code == 2 and "solver.tol must be > 0 and <= 0.5, got 0.9" in capsys.readouterr().err
 
 
 def test_levers_bench_compares_each_setting_with_the_reference(tmp_path, capsys):

@@ -104,7 +104,7 @@ def test_planning_imports_no_engine_module():
         "import sys\n"
         "import bcm.plan\n"
         "bcm.plan.crush_defaults(); bcm.plan.disk_size(0.01, d0=0.001)\n"
-        "bcm.plan.make_crush_params(mu_s=0.5).validate()\n"
+        "bcm.params.CrushParams(mu_s=0.5).validate()\n"
         "loaded = sorted(n for n in sys.modules if n == 'numba' or n.startswith('numba.') or n.startswith('bcm.'))\n"
         "assert loaded == ['bcm.disk', 'bcm.params', 'bcm.plan'], loaded\n"
         "import bcm.brazilian\n"

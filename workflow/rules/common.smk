@@ -15,8 +15,8 @@ from bcm.plan import (
     PRIORITY_COST,
     READING_FACTORS,
     Plan,
-    make_crush_params,
 )
+from bcm.params import CrushParams
 
 
 def engine_sources(*roots):
@@ -124,7 +124,7 @@ def check_accuracy_settings(wp_disks, wp_cfg, st_cases):
         checks.append((f"accuracy.stability.cases ({case['name']})", params, None))
     for where, base, over in checks:
         try:
-            make_crush_params(**{**(base or {}), **(over or {})}).validate()
+            CrushParams(**{**(base or {}), **(over or {})}).validate()
         except (TypeError, ValueError) as exc:
             raise ValueError(f"config key {where}: {exc}") from None
 
