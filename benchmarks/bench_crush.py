@@ -115,20 +115,27 @@ def run(nvs, baseline_max_nv, reference_nv, log=print, lams=(0.8,), settings=Non
     cores stay busy to the end); rows come back in plan order whatever order they finish in."""
     settings = dict(DEFAULTS) if settings is None else settings
     tasks = plan_tasks(nvs, lams, baseline_max_nv, set(reference_nv), settings, other_lam_max_nv)
-    if jobs <= 1:
-        rows = []
-        for task in tasks:
-            rows.append(one(task))
-            log(_fmt(rows[-1]))
-        return pd.DataFrame(rows)
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
     # largest first by the workflow's cost model, the baseline and the reference priced at their
     # measured multiples of the default
     cost = {"baseline": 2.5, "reference": 2.0, "default": 1.0}
     order = sorted(range(len(tasks)), key=lambda i: -PRIORITY_COST.seconds(tasks[i][0], tasks[i][1]) * cost[tasks[i][2]])
-    rows = [None] * len(tasks)
+    return pd.DataFrame(pool_map(one, tasks, jobs, order=order, log=lambda n, row: log(f"[{n}/{len(tasks)}]" + _fmt(row))))
+
+
+def pool_map(fn, tasks, jobs, order=None, log=None):
+    """[fn(task) for task in tasks], ``jobs`` at a time in worker processes (spawned), submitted in
+    ``order`` (default: task order); results in task order whatever order they finish in.
+    ``log(n, result)`` is called as the n-th result comes in. With ``jobs`` <= 1, in this process."""
+    order = range(len(tasks)) if order is None else order
+    out = [None] * len(tasks)
+    if jobs <= 1:
+        for n, i in enumerate(order, 1):
+            out[i] = fn(tasks[i])
+            if log:
+                log(n, out[i])
+        return out
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     def stop(signum, frame):
         # Killed alone (kill PID, a scheduler's cancel), the parent would leave its workers
@@ -141,14 +148,15 @@ def run(nvs, baseline_max_nv, reference_nv, log=print, lams=(0.8,), settings=Non
     previous = signal.signal(signal.SIGTERM, stop)
     try:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-            futures = {ex.submit(one, tasks[i]): i for i in order}
+            futures = {ex.submit(fn, tasks[i]): i for i in order}
             for n, fut in enumerate(as_completed(futures), 1):
                 i = futures[fut]
-                rows[i] = fut.result()
-                log(f"[{n}/{len(tasks)}]" + _fmt(rows[i]))
+                out[i] = fut.result()
+                if log:
+                    log(n, out[i])
     finally:
         signal.signal(signal.SIGTERM, previous)
-    return pd.DataFrame(rows)
+    return out
 
 
 def _atomic(path, write):

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
 import sys
 import time
 
@@ -36,7 +35,7 @@ from bcm.brazilian import CrushParams, crush  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_crush import _atomic  # noqa: E402
+from bench_crush import _atomic, pool_map  # noqa: E402
 from bench_levers import parse_setting  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "scripts"))
@@ -57,32 +56,7 @@ def one(task):
 
 def run_all(tasks, jobs, log=print):
     """Every crush, ``jobs`` at a time (one process each); rows in task order."""
-    rows = [None] * len(tasks)
-    if jobs <= 1:
-        for i, task in enumerate(tasks):
-            rows[i] = one(task)
-            log(f"[{i + 1}/{len(tasks)}] " + _fmt(rows[i]))
-        return pd.DataFrame(rows)
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    def stop(signum, frame):
-        # killed alone, the parent would leave its workers crushing on: end them too
-        for p in mp.active_children():
-            p.terminate()
-        os._exit(128 + signum)
-
-    previous = signal.signal(signal.SIGTERM, stop)
-    try:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-            futures = {ex.submit(one, t): i for i, t in enumerate(tasks)}
-            for n, fut in enumerate(as_completed(futures), 1):
-                i = futures[fut]
-                rows[i] = fut.result()
-                log(f"[{n}/{len(tasks)}] " + _fmt(rows[i]))
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    return pd.DataFrame(rows)
+    return pd.DataFrame(pool_map(one, tasks, jobs, log=lambda n, row: log(f"[{n}/{len(tasks)}] " + _fmt(row))))
 
 
 def _fmt(r):
