@@ -15,7 +15,8 @@ as ratios (same run: the sweeps are deterministic, the wall times are not).
 
     python benchmarks/bench_lever_stats.py [--config config/config.yaml] [--n-v 500] [--lam 0 0.8]
         [--samples 20] [--seed 1] [--mu 0.3] [--settings production "NAME:tol=3e-7,max_sweeps=10000"]
-        [--jobs 2] [--csv FILE]
+        [--jobs 2] [--csv FILE] [--stats-csv FILE]
+    python benchmarks/bench_lever_stats.py --from-csv FILE    # the statistics of an earlier run's table
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import time
 import numpy as np
 import pandas as pd
 import yaml
+from scipy import stats
 
 # this repository's bcm/, whatever bcm is installed
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -39,7 +41,7 @@ from bench_crush import _atomic, pool_map  # noqa: E402
 from bench_levers import parse_setting  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "scripts"))
-from figlib import weibull_fit  # noqa: E402
+from figlib import weibull_fit, weibull_mle  # noqa: E402
 
 
 def one(task):
@@ -66,8 +68,6 @@ def _fmt(r):
 
 def set_stats(sp, failed, ci, n_boot, seed):
     """Mean σp/σc of the failed runs with its t-interval, and the Weibull fit (censored runs kept)."""
-    from scipy import stats
-
     x = sp[failed]
     mean = float(x.mean()) if len(x) else float("nan")
     half = float(stats.t.ppf(0.5 + ci / 2, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
@@ -79,8 +79,6 @@ def set_stats(sp, failed, ci, n_boot, seed):
 def paired(base, other, ci, n_boot, seed):
     """Paired by disk (both failed): the mean relative difference of σp and the difference of the
     raw Weibull MLE m, each with a bootstrap interval over the disks."""
-    from figlib import weibull_mle
-
     ok = (base.status.values == "failed") & (other.status.values == "failed")
     a = base.sigma_p_over_sigma_c.values[ok]
     b = other.sigma_p_over_sigma_c.values[ok]
@@ -102,11 +100,12 @@ def report(df, ci=0.95, n_boot=2000, seed=0, log=print):
     labels = list(dict.fromkeys(df.setting))
     out = []
     for lam, g in df.groupby("lam", sort=True):
-        base = g[g.setting == labels[0]].sort_values("seed")
-        b_stats = set_stats(base.sigma_p_over_sigma_c.values, base.status.values == "failed", ci, n_boot, seed)
+        runs = {label: g[g.setting == label].sort_values("seed") for label in labels}
+        sets = {label: set_stats(o.sigma_p_over_sigma_c.values, o.status.values == "failed", ci, n_boot, seed)
+                for label, o in runs.items()}
+        base, b_stats = runs[labels[0]], sets[labels[0]]
         for label in labels:
-            o = g[g.setting == label].sort_values("seed")
-            st = set_stats(o.sigma_p_over_sigma_c.values, o.status.values == "failed", ci, n_boot, seed)
+            o, st = runs[label], sets[label]
             row = dict(lam=lam, setting=label, **st, sweeps_ratio=o.total_sweeps.sum() / base.total_sweeps.sum(),
                        wall_ratio=o.wall_time.sum() / base.wall_time.sum())
             line = (f"lam={lam:.1f} {label:14s} failed {st['n_failed']}/{st['n']}: mean {st['mean']:.4f} "
