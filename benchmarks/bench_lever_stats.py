@@ -29,7 +29,6 @@ import time
 import numpy as np
 import pandas as pd
 import yaml
-from scipy import stats
 
 # this repository's bcm/, whatever bcm is installed
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -41,7 +40,7 @@ from bench_crush import _atomic, pool_map  # noqa: E402
 from bench_levers import parse_setting  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "scripts"))
-from figlib import weibull_fit, weibull_mle  # noqa: E402
+from figlib import mean_ci, weibull_fit, weibull_mle  # noqa: E402
 
 
 def one(task):
@@ -67,10 +66,10 @@ def _fmt(r):
 
 
 def set_stats(sp, failed, ci, n_boot, seed):
-    """Mean σp/σc of the failed runs with its t-interval, and the Weibull fit (censored runs kept)."""
+    """Mean σp/σc of the failed runs with its t-interval (``figlib.mean_ci``), and the Weibull fit (censored runs kept)."""
     x = sp[failed]
-    mean = float(x.mean()) if len(x) else float("nan")
-    half = float(stats.t.ppf(0.5 + ci / 2, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+    mean, _, hi = mean_ci(x, ci)
+    half = hi - mean
     w = weibull_fit(x, sp[~failed], ci=ci, n_boot=n_boot, seed=seed)
     return dict(n=len(sp), n_failed=int(failed.sum()), mean=mean, mean_half=half, m=w["m"], m_lo=w["m_lo"],
                 m_hi=w["m_hi"], sigma_w=w["sigma_w"])
