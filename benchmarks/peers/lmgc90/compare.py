@@ -1,0 +1,104 @@
+"""bcm beside LMGC90 on the same disks: σp per disk and the cost of both codes, one run.
+
+For each disk (n_v, seed; λ 0.8, d 1 cm), μs and platen step (velocity loading, d per step) it
+crushes the disk in LMGC90 (driver.py) and in bcm with the ``point`` law (plain NLGS, the same
+tol, sweep cap and check interval; ``break_velocity_factor`` as given, default 1e-6: LMGC90
+has no slip threshold), and writes one row per code and crush:
+
+    python benchmarks/peers/lmgc90/compare.py --nv 100 --seeds 1 --mu 0 0.3 --steps 2e-7 \
+        [--tol 1e-6] [--max-sweeps 3000] [--max-steps 400] [--first-step] --csv OUT.csv
+
+``--first-step`` solves only step 1, to the tolerance given (use a small ``--tol`` and a large
+``--max-sweeps``): the first step solved to convergence in both codes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+import driver  # noqa: E402
+from bcm.brazilian import CrushParams, crush  # noqa: E402
+from bcm.tessellation import generate  # noqa: E402
+
+
+def params_for(mu, step, tol, max_sweeps, max_steps, bvf):
+    return CrushParams(sigma_c=1e7, mu_s=mu, bond_law="point", platen_friction=0.3, loading="velocity",
+                       strain_step=step, tol=tol, max_sweeps=max_sweeps, accel="none", max_steps=max_steps,
+                       break_velocity_factor=bvf)
+
+
+def row_of(series, summ, code, base, cap):
+    pk = series.loc[series.step == summ["peak_step"]].iloc[0]
+    sweeps = int(series.sweeps.sum())
+    solve = float(series.wall_time.sum())
+    cpts = float((series.sweeps * series.contacts).sum())
+    return dict(base, code=code, sigma_p_over_sigma_c=summ["sigma_p_over_sigma_c"], peak_step=int(summ["peak_step"]) + 1,
+                peak_capped=bool(not pk.converged and int(pk.sweeps) >= cap), peak_sweeps=int(pk.sweeps),
+                n_steps=len(series), nonconverged=int((~series.converged).sum()), sweeps=sweeps,
+                wall=float(summ["wall_time"]), solve_time=solve, us_per_step=1e6 * solve / len(series),
+                us_per_sweep=1e6 * solve / max(sweeps, 1), ns_per_contact_sweep=1e9 * solve / max(cpts, 1),
+                contacts_step1=int(series.contacts.iloc[0]))
+
+
+def save(where, series, code, base):
+    if where is None:
+        return
+    where.mkdir(parents=True, exist_ok=True)
+    name = f"{code}_nv{base['n_v']}_s{base['seed']}_mu{base['mu_s']:g}_st{base['strain_step']:g}.csv"
+    series[[c for c in ("step", "strain", "sigma_F", "sweeps", "converged", "contacts", "broken") if c in series]].to_csv(
+        where / name, index=False)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--nv", type=int, nargs="+", default=[100])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--mu", type=float, nargs="+", default=[0.0, 0.3])
+    ap.add_argument("--steps", type=float, nargs="+", default=[2e-7])
+    ap.add_argument("--tol", type=float, default=1e-6)
+    ap.add_argument("--max-sweeps", type=int, default=3000)
+    ap.add_argument("--max-steps", type=int, default=400)
+    ap.add_argument("--bvf", type=float, default=1e-6, help="bcm's break_velocity_factor")
+    ap.add_argument("--scale", type=float, default=driver.SCALE)
+    ap.add_argument("--first-step", action="store_true")
+    ap.add_argument("--codes", nargs="+", default=["lmgc90", "bcm"])
+    ap.add_argument("--series-dir", type=Path, default=None, help="write each crush's series here")
+    ap.add_argument("--csv", type=Path, required=True)
+    a = ap.parse_args(argv)
+    rows = []
+    prefix = driver.lmgc90_prefix() if "lmgc90" in a.codes else None
+    for nv in a.nv:
+        for seed in a.seeds:
+            tess = generate(0.01, n_v=nv, lam=0.8, seed=seed)
+            for mu in a.mu:
+                for st in a.steps:
+                    ms = 1 if a.first_step else a.max_steps
+                    p = params_for(mu, st, a.tol, a.max_sweeps, ms, a.bvf)
+                    base = dict(n_v=nv, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=a.max_sweeps,
+                                first_step=a.first_step, scale=a.scale, bvf=a.bvf)
+                    if "lmgc90" in a.codes:
+                        series, summ = driver.crush_lmgc90(tess, p, scale=a.scale, steps=ms, prefix=prefix)
+                        rows.append(row_of(series, summ, "lmgc90", base, a.max_sweeps))
+                        save(a.series_dir, series, "lmgc90", base)
+                        print(rows[-1], flush=True)
+                    if "bcm" in a.codes:
+                        t0 = time.perf_counter()
+                        res = crush(tess, p)
+                        res.summary["wall_time"] = time.perf_counter() - t0
+                        s = res.series.copy()
+                        rows.append(row_of(s, res.summary, "bcm", base, a.max_sweeps))
+                        save(a.series_dir, s, "bcm", base)
+                        print(rows[-1], flush=True)
+                    pd.DataFrame(rows).to_csv(a.csv, index=False)
+
+
+if __name__ == "__main__":
+    main()

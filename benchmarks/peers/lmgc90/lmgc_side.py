@@ -1,0 +1,244 @@
+"""Run one 2D rigid-polygon model in LMGC90 from a plain JSON spec; write plain result files.
+
+Runs under the LMGC90 build's own Python (numpy and pylmgc90 only; see ensure_lmgc90.sh):
+
+    $PREFIX/venv/bin/python lmgc_side.py SPEC.json WORKDIR
+
+The spec (written by :mod:`driver` from a bcm tessellation or a two-cell scene) holds
+SI values only:
+
+* ``bodies``: list of ``{"vertices": [[x, y], ...] (absolute, CCW), "color": 5 chars,
+  "density": kg/m^3, "drive": null | {"velocity": [vx|null, vy|null, w|null]} |
+  {"force": [fx, fy, torque]}}``; each body is an RBDY2 with one POLYG contactor, its
+  node at the polygon's centroid (computed here in double precision);
+* ``laws``: ``{name: {"law": "IQS_MOHR_DS_CLB" | "IQS_CLB", params...}}``;
+* ``see``: list of ``{"cd": color, "an": color, "law": name, "alert": m}`` (PLPLx);
+* ``dt``, ``theta``, ``steps``; ``solver``: ``{"type", "norm", "tol", "relax",
+  "check_every", "max_sweeps"}``;
+* ``scale``: each polygon is scaled by this factor about its centroid before it is written
+  (1 + 1e-6 in the crush: the input-precision fix, docs/peers.md);
+* ``stop`` (optional): ``{"platen_top": i, "platen_bottom": j, "cells": n, "d": m,
+  "stop_fraction", "fracture_fraction", "max_strain_steps"}``, the crush's stop rule;
+* ``record_contacts``: steps (1-based) at which to dump every PLPLx contact.
+
+Writes WORKDIR/result.json (per-step series, each a list) and, when asked, contacts_<step>.json.
+The NLGS loop is ExPrep, then ExIter(check_every) and AfterIterCheck until converged or
+max_sweeps, then ExPost: the loop of pylmgc90's ExSolver (ChiPy/kernel/wrap_nlgs.f90,
+ExSolver), written out so that the sweeps are counted and timed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def centroid(v):
+    x, y = v[:, 0], v[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    c = x * yn - xn * y
+    a = 0.5 * c.sum()
+    return np.array([((x + xn) * c).sum(), ((y + yn) * c).sum()]) / (6.0 * a), a
+
+
+def build_datbox(spec, work):
+    from pylmgc90 import pre
+
+    bodies = pre.avatars()
+    mats = pre.materials()
+    mods = pre.models()
+    tacts = pre.tact_behavs()
+    svs = pre.see_tables()
+    mod = pre.model(name="rigid", physics="MECAx", element="Rxx2D", dimension=2)
+    mods.addModel(mod)
+    matcache = {}
+    scale = float(spec.get("scale", 1.0))
+    for b in spec["bodies"]:
+        rho = float(b["density"])
+        if rho not in matcache:
+            mat = pre.material(name=f"M{len(matcache):04d}", materialType="RIGID", density=rho)
+            mats.addMaterial(mat)
+            matcache[rho] = mat
+        v = np.asarray(b["vertices"], dtype=np.float64)
+        c, _ = centroid(v)
+        local = (v - c) * scale
+        body = pre.rigidPolygon(model=mod, material=matcache[rho], center=c, generation_type="full",
+                                vertices=local, color=b["color"])
+        drv = b.get("drive")
+        if drv:
+            kind, vals = next(iter(drv.items()))
+            dofty = {"velocity": "vlocy", "force": "force"}[kind]
+            for comp, val in enumerate(vals, start=1):
+                if val is not None:
+                    body.imposeDrivenDof(component=comp, dofty=dofty, ct=float(val))
+        bodies.addAvatar(body)
+    laws = {}
+    for name, p in spec["laws"].items():
+        p = dict(p)
+        law = p.pop("law")
+        laws[name] = pre.tact_behav(name=name, law=law, **p)
+        tacts.addBehav(laws[name])
+    for s in spec["see"]:
+        svs.addSeeTable(pre.see_table(CorpsCandidat="RBDY2", candidat="POLYG", colorCandidat=s["cd"],
+                                      behav=laws[s["law"]], CorpsAntagoniste="RBDY2", antagoniste="POLYG",
+                                      colorAntagoniste=s["an"], alert=float(s["alert"])))
+    datbox = os.path.join(work, "DATBOX")
+    os.makedirs(datbox, exist_ok=True)
+    pre.writeDatbox(2, mats, mods, bodies, tacts, svs, datbox_path=datbox, gravy=[0.0, 0.0, 0.0])
+
+
+def status_names(chipy):
+    """Integer status code -> LMGC90's 5-letter name (parameters_getContactStatusNames, 1-based)."""
+    return {i + 1: n for i, n in enumerate(chipy.parameters_getContactStatusNames())}
+
+
+def contacts(chipy):
+    """PLPLx contacts of the last StockRloc: bodies (0-based), status codes, rows of get_all."""
+    n = chipy.inter_handler_2D_getNb(chipy.PLPLx_ID)
+    if n == 0:
+        return np.zeros((0, 2), int), np.zeros(0, int), np.zeros((0, 11))
+    allv = np.asarray(chipy.inter_handler_2D_getAll(chipy.PLPLx_ID))
+    idata = np.asarray(chipy.inter_handler_2D_getAllIdata(chipy.PLPLx_ID))
+    # idata columns: cdmodel, anmodel, icdbdy, ianbdy, cdtac, antac, icdtac, iantac, icdsci, iansci,
+    # lawnb, status, nb_internal (mod_inter_handler_2D.f90, get_all_idata); rows of allv: coor(2),
+    # t(2), n(2), rlt, rln, vlt, vln, gapTT (get_all), the reactions as forces (impulse / h)
+    bods = idata[:, [2, 3]].astype(int) - 1
+    return bods, idata[:, 11].astype(int), allv
+
+
+def components(n_cells, pairs):
+    parent = list(range(n_cells))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in pairs:
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[ra] = rb
+    lab = np.array([find(i) for i in range(n_cells)])
+    return np.unique(lab, return_counts=True)[1]
+
+
+def run(spec, work):
+    os.makedirs(work, exist_ok=True)
+    os.chdir(work)
+    build_datbox(spec, work)
+    from pylmgc90 import chipy
+
+    chipy.Initialize()
+    chipy.checkDirectories()
+    chipy.utilities_DisableLogMes()
+    chipy.SetDimension(2)
+    dt = float(spec["dt"])
+    chipy.TimeEvolution_SetTimeStep(dt)
+    chipy.Integrator_InitTheta(float(spec["theta"]))
+    chipy.ReadDatbox(deformable=False)
+    chipy.ComputeMass()
+    codes = status_names(chipy)
+    mstck = [k for k, v in codes.items() if v == "Mstck"]
+    mstck = mstck[0] if mstck else None
+    sv = spec["solver"]
+    stype, norm, tol, relax = sv["type"], sv["norm"], float(sv["tol"]), float(sv["relax"])
+    every, cap = int(sv["check_every"]), int(sv["max_sweeps"])
+    nb = len(spec["bodies"])
+    stop = spec.get("stop")
+    rec_steps = set(int(s) for s in spec.get("record_contacts", []))
+    series = {k: [] for k in ("step", "time", "sweeps", "converged", "solve_time", "sweep_time", "contacts",
+                              "cohesive", "bonded_pairs", "components", "largest_fragments", "QuadDV",
+                              "QuadDVR", "MeanDVoR")}
+    series["reac"] = []  # per body (fx, fy, m) the contact force on each body (Reac_ is a force), N/m
+    series["coor"] = []
+    series["vel"] = []
+    bonded0, cohesive0, pairs1 = None, 0, []
+    peak, split_seen = -np.inf, False
+    for step in range(1, int(spec["steps"]) + 1):
+        chipy.IncrementStep()
+        chipy.ComputeFext()
+        chipy.ComputeBulk()
+        chipy.ComputeFreeVelocity()
+        chipy.SelectProxTactors()
+        chipy.RecupRloc()
+        t0 = time.perf_counter()
+        chipy.nlgs_SetCheckType(norm, tol, relax)
+        chipy.nlgs_ExPrep(stype)
+        sweeps, conv, tsweep = 0, False, 0.0
+        while sweeps < cap:
+            n = min(every, cap - sweeps)
+            ts = time.perf_counter()
+            chipy.nlgs_ExIter(n)
+            tsweep += time.perf_counter() - ts
+            sweeps += n
+            if chipy.nlgs_AfterIterCheck() == 0:
+                conv = True
+                break
+        chipy.nlgs_ExPost()
+        t1 = time.perf_counter()
+        chipy.StockRloc()
+        chipy.ComputeDof()
+        chipy.UpdateStep()
+        try:
+            norms = chipy.nlgs_GetAllNormCheck()  # pragma: no cover (optional)
+        except AttributeError:
+            norms = None
+        bods, st, allv = contacts(chipy)
+        coh = st == mstck if mstck is not None else np.zeros(len(st), bool)
+        cells = stop["cells"] if stop else nb
+        cc = (bods[:, 0] < cells) & (bods[:, 1] < cells)
+        pairs = {tuple(sorted(p)) for p in bods[coh & cc].tolist()}
+        if bonded0 is None:  # every contact of step 1 was given cohesion (prep_nlgs, Nstep == 1)
+            pairs1 = sorted({tuple(sorted(p)) for p in bods[cc].tolist()})
+            bonded0 = len(pairs1)
+            cohesive0 = int(cc.sum())
+        comp = components(cells, pairs)
+        frac = stop["fracture_fraction"] if stop else 0.1
+        series["step"].append(step)
+        series["time"].append(step * dt)
+        series["sweeps"].append(sweeps)
+        series["converged"].append(conv)
+        series["solve_time"].append(t1 - t0)
+        series["sweep_time"].append(tsweep)
+        series["contacts"].append(int(len(st)))
+        series["cohesive"].append(int(coh.sum()))
+        series["bonded_pairs"].append(len(pairs))
+        series["components"].append(int(len(comp)))
+        series["largest_fragments"].append(int(np.sum(comp >= frac * cells)))
+        for k in ("QuadDV", "QuadDVR", "MeanDVoR"):
+            series[k].append(float("nan"))
+        series["reac"].append([list(np.asarray(chipy.RBDY2_GetBodyVector("Reac_", i + 1)) ) for i in range(nb)]
+                              if not stop else
+                              [list(np.asarray(chipy.RBDY2_GetBodyVector("Reac_", i + 1)))
+                               for i in (stop["platen_bottom"], stop["platen_top"])])
+        if not stop:
+            series["coor"].append([list(np.asarray(chipy.RBDY2_GetBodyVector("Coor_", i + 1))) for i in range(nb)])
+            series["vel"].append([list(np.asarray(chipy.RBDY2_GetBodyVector("V____", i + 1))) for i in range(nb)])
+        if step in rec_steps:
+            with open(os.path.join(work, f"contacts_{step}.json"), "w") as f:
+                json.dump(dict(bodies=bods.tolist(), status=[codes.get(int(s), str(s)) for s in st],
+                               rows=allv.tolist()), f)
+        if stop:
+            F = 0.5 * (series["reac"][-1][1][1] - series["reac"][-1][0][1])  # (bottom, top): top pushed up
+            sig = F / stop["d"]
+            peak = max(peak, sig)
+            split = len(comp) > 1
+            if split and sig < stop["stop_fraction"] * peak:
+                break
+            if step >= stop["max_strain_steps"]:
+                break
+    with open(os.path.join(work, "result.json"), "w") as f:
+        json.dump(dict(series=series, status_codes={str(k): v for k, v in codes.items()},
+                       bonded_pairs_step1=bonded0, cohesive_step1=cohesive0, pairs_step1=pairs1), f)
+
+
+if __name__ == "__main__":
+    spec_path, work = sys.argv[1], sys.argv[2]
+    with open(spec_path) as f:
+        spec = json.load(f)
+    run(spec, os.path.abspath(work))

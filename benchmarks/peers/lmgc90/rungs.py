@@ -1,0 +1,102 @@
+"""The two-cell rungs of the LMGC90 ladder: one scene, posed alike in bcm and in LMGC90.
+
+Two unit squares (L = 1 m, σc = 100 Pa, density 2500 kg/m³, dt = 1e-3 s): A fixed, B bonded
+to it along their common side and loaded at its centroid by a constant force and torque.
+The analytic break loads (statics of a rigid block on two cohesive points, each
+``f_n >= -σc L/2``, ``|f_t| <= μ (f_n + σc L/2)``):
+
+* ``tension``: B right of A, pulled along +x: F* = σc L;
+* ``off_centre``: the same pull applied at height e above B's centroid (torque -F e):
+  F* = σc L / (1 + 2|e|/L);
+* ``shear``: B on top of A under a preload N0 = 50 N/m, pushed along +x at height h = 0.5 above
+  the interface (at its centroid): sliding at T* = μ (N0 + σc L), μ = 0.5;
+* ``tipping``: the same with h = 2 (torque -T (h - L/2)): the trailing point reaches -σc L/2 first,
+  T* = L/(2h) (N0 + σc L).
+
+:func:`run_bcm` and :func:`run_lmgc90` apply ``factor`` × the break load for ``steps`` steps and
+report whether a bond point lost its cohesion, at which step, and how far B moved.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SQ = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+L = 1.0
+SIGMA_C = 100.0
+DENSITY = 2500.0
+DT = 1e-3
+N0 = 50.0
+
+RUNGS = ("tension", "off_centre", "shear", "tipping")
+
+
+def rung(name: str, mu: float = 0.5, e: float = 0.25):
+    """(offset of B, unit load (fx, fy, torque) per unit of the break load, the break load, preload)."""
+    if name == "tension":
+        return (1.0, 0.0), (1.0, 0.0, 0.0), SIGMA_C * L, (0.0, 0.0, 0.0)
+    if name == "off_centre":
+        return (1.0, 0.0), (1.0, 0.0, -e), SIGMA_C * L / (1 + 2 * abs(e) / L), (0.0, 0.0, 0.0)
+    if name in ("shear", "tipping"):
+        h = 0.5 if name == "shear" else 2.0
+        ts = min(mu, L / (2 * h)) * (N0 + SIGMA_C * L)
+        return (0.0, 1.0), (1.0, 0.0, -(h - 0.5)), ts, (0.0, -N0, 0.0)
+    raise ValueError(f"rung must be one of {RUNGS}, got {name!r}")
+
+
+def load(name: str, factor: float, mu: float = 0.5):
+    off, unit, fs, pre = rung(name, mu)
+    return off, tuple(pre[i] + factor * fs * unit[i] for i in range(3)), fs
+
+
+def run_bcm(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, bond_law: str = "point",
+            break_velocity: float = 1e-9):
+    from bcm.scenes import Control, Material, Scene, SolverSettings
+
+    off, f, fs = load(name, factor, mu)
+    sim = Scene(
+        polygons=[SQ, SQ + off],
+        material=Material(sigma_c=SIGMA_C, mu_s=mu, bond_law=bond_law),
+        solver=SolverSettings(dt=DT, tol=1e-10, max_sweeps=20000, break_velocity=break_velocity),
+        density=DENSITY, bonds="shared",
+        controls={0: Control("fixed"), 1: Control("force", force=tuple(float(x) for x in f))},
+    ).compile()
+    x0 = sim.pos[1].copy()
+    broke = -1
+    for n in range(steps):
+        sim.step()
+        if broke < 0 and not np.all(sim.bond_intact):
+            broke = n
+    return dict(broke_at=broke, points=int(sim.n_bonds), intact=int(sim.bond_intact.sum()),
+                moved=float(np.linalg.norm(sim.pos[1] - x0)), load=fs * factor, break_load=fs)
+
+
+def lmgc90_spec(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, tol: float = 1e-10,
+                max_sweeps: int = 20000):
+    off, f, fs = load(name, factor, mu)
+    b = SQ + off
+    return dict(
+        bodies=[dict(vertices=SQ.tolist(), color="CELLx", density=DENSITY, drive={"velocity": [0.0, 0.0, 0.0]}),
+                dict(vertices=b.tolist(), color="CELLx", density=DENSITY, drive={"force": [float(x) for x in f]})],
+        laws={"cohes": dict(law="IQS_MOHR_DS_CLB", cohn=SIGMA_C, coht=mu * SIGMA_C, stfr=mu, dyfr=mu)},
+        see=[dict(cd="CELLx", an="CELLx", law="cohes", alert=0.05)],
+        dt=DT, theta=0.5, steps=int(steps), scale=1.0, record_contacts=[1],
+        solver=dict(type="Stored_Delassus_Loops", norm="Quad ", tol=tol, relax=1.0, check_every=10,
+                    max_sweeps=max_sweeps),
+    ), fs
+
+
+def run_lmgc90(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, prefix=None):
+    from driver import run_spec  # noqa: F401 (imported with this directory on sys.path)
+
+    spec, fs = lmgc90_spec(name, factor, mu=mu, steps=steps)
+    res = run_spec(spec, prefix=prefix)
+    s = res["series"]
+    coh = np.asarray(s["cohesive"])
+    first = int(coh[0]) if len(coh) else 0
+    lost = np.nonzero(coh < 2)[0]
+    coor = np.asarray(s["coor"])
+    return dict(broke_at=int(lost[0]) if len(lost) else -1, points=2, intact=int(coh[-1]),
+                cohesive_step1=first, moved=float(np.linalg.norm(coor[-1, 1, :2] - coor[0, 1, :2])),
+                contacts=res["contacts_dump"].get(1), load=fs * factor, break_load=fs,
+                sweeps=list(s["sweeps"]), converged=list(s["converged"]), wall=res["wall"])
