@@ -1,6 +1,6 @@
 """bcm beside LMGC90 on the same disks: σp per disk and the cost of both codes, one run.
 
-For each disk (n_v, seed; λ 0.8, d 1 cm), μs and platen step (velocity loading, d per step) it
+For each disk (n_v, seed, λ (default 0.8); d 1 cm), μs and platen step (velocity loading, d per step) it
 crushes the disk in LMGC90 (driver.py) and in bcm with the ``point`` law (plain NLGS, the same
 tol, sweep cap and check interval; ``break_velocity_factor`` as given, default 1e-6: LMGC90
 has no slip threshold), and writes one row per code and crush:
@@ -61,6 +61,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--nv", type=int, nargs="+", default=[100])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--lam", type=float, default=0.8)
     ap.add_argument("--mu", type=float, nargs="+", default=[0.0, 0.3])
     ap.add_argument("--steps", type=float, nargs="+", default=[2e-7])
     ap.add_argument("--tol", type=float, default=1e-6)
@@ -77,12 +78,12 @@ def main(argv=None):
     prefix = driver.lmgc90_prefix() if "lmgc90" in a.codes else None
     for nv in a.nv:
         for seed in a.seeds:
-            tess = generate(0.01, n_v=nv, lam=0.8, seed=seed)
+            tess = generate(0.01, n_v=nv, lam=a.lam, seed=seed)
             for mu in a.mu:
                 for st in a.steps:
                     ms = 1 if a.first_step else a.max_steps
                     p = params_for(mu, st, a.tol, a.max_sweeps, ms, a.bvf)
-                    base = dict(n_v=nv, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=a.max_sweeps,
+                    base = dict(n_v=nv, lam=a.lam, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=a.max_sweeps,
                                 first_step=a.first_step, scale=a.scale, bvf=a.bvf)
                     if "lmgc90" in a.codes:
                         series, summ = driver.crush_lmgc90(tess, p, scale=a.scale, steps=ms, prefix=prefix)

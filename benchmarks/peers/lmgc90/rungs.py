@@ -10,6 +10,7 @@ The analytic break loads (statics of a rigid block on two cohesive points, each
   F* = σc L / (1 + 2|e|/L);
 * ``shear``: B on top of A under a preload N0 = 50 N/m, pushed along +x at height h = 0.5 above
   the interface (at its centroid): sliding at T* = μ (N0 + σc L), μ = 0.5;
+* ``shear_flat``: the same pushed at the interface (h = 0): T* = μ (N0 + σc L);
 * ``tipping``: the same with h = 2 (torque -T (h - L/2)): the trailing point reaches -σc L/2 first,
   T* = L/(2h) (N0 + σc L).
 
@@ -28,7 +29,17 @@ DENSITY = 2500.0
 DT = 1e-3
 N0 = 50.0
 
-RUNGS = ("tension", "off_centre", "shear", "tipping")
+RUNGS = ("tension", "off_centre", "shear", "shear_flat", "tipping")
+HEIGHT = {"shear": 0.5, "shear_flat": 0.0, "tipping": 2.0}  # of the push above the interface
+
+
+def lmgc90_shear_load(name: str, mu: float = 0.5) -> float:
+    """The shear break load of LMGC90's rule on the shear rungs: NLGS gives the first point of the
+    side (the leading one, normal force N0/2 + T h/L) the side's whole tangential force, and that
+    point loses its cohesion once it is on its cone, mu (f_n + sigma_c L/2) = T, without any slip:
+    T = mu (N0/2 + sigma_c L/2) / (1 - mu h/L)."""
+    h = HEIGHT[name]
+    return mu * (N0 / 2 + SIGMA_C * L / 2) / (1 - mu * h / L)
 
 
 def rung(name: str, mu: float = 0.5, e: float = 0.25):
@@ -37,9 +48,9 @@ def rung(name: str, mu: float = 0.5, e: float = 0.25):
         return (1.0, 0.0), (1.0, 0.0, 0.0), SIGMA_C * L, (0.0, 0.0, 0.0)
     if name == "off_centre":
         return (1.0, 0.0), (1.0, 0.0, -e), SIGMA_C * L / (1 + 2 * abs(e) / L), (0.0, 0.0, 0.0)
-    if name in ("shear", "tipping"):
-        h = 0.5 if name == "shear" else 2.0
-        ts = min(mu, L / (2 * h)) * (N0 + SIGMA_C * L)
+    if name in HEIGHT:
+        h = HEIGHT[name]
+        ts = (mu if h == 0 else min(mu, L / (2 * h))) * (N0 + SIGMA_C * L)
         return (0.0, 1.0), (1.0, 0.0, -(h - 0.5)), ts, (0.0, -N0, 0.0)
     raise ValueError(f"rung must be one of {RUNGS}, got {name!r}")
 
@@ -75,12 +86,13 @@ def lmgc90_spec(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, t
                 max_sweeps: int = 20000):
     off, f, fs = load(name, factor, mu)
     b = SQ + off
+    record = sorted(set(range(1, steps + 1)))
     return dict(
         bodies=[dict(vertices=SQ.tolist(), color="CELLx", density=DENSITY, drive={"velocity": [0.0, 0.0, 0.0]}),
                 dict(vertices=b.tolist(), color="CELLx", density=DENSITY, drive={"force": [float(x) for x in f]})],
         laws={"cohes": dict(law="IQS_MOHR_DS_CLB", cohn=SIGMA_C, coht=mu * SIGMA_C, stfr=mu, dyfr=mu)},
         see=[dict(cd="CELLx", an="CELLx", law="cohes", alert=0.05)],
-        dt=DT, theta=0.5, steps=int(steps), scale=1.0, record_contacts=[1],
+        dt=DT, theta=0.5, steps=int(steps), scale=1.0, record_contacts=record,
         solver=dict(type="Stored_Delassus_Loops", norm="Quad ", tol=tol, relax=1.0, check_every=10,
                     max_sweeps=max_sweeps),
     ), fs
@@ -90,6 +102,7 @@ def run_lmgc90(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, pr
     from driver import run_spec  # noqa: F401 (imported with this directory on sys.path)
 
     spec, fs = lmgc90_spec(name, factor, mu=mu, steps=steps)
+    c0 = np.asarray(rung(name, mu)[0]) + 0.5  # B's centroid at the start
     res = run_spec(spec, prefix=prefix)
     s = res["series"]
     coh = np.asarray(s["cohesive"])
@@ -97,6 +110,6 @@ def run_lmgc90(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, pr
     lost = np.nonzero(coh < 2)[0]
     coor = np.asarray(s["coor"])
     return dict(broke_at=int(lost[0]) if len(lost) else -1, points=2, intact=int(coh[-1]),
-                cohesive_step1=first, moved=float(np.linalg.norm(coor[-1, 1, :2] - coor[0, 1, :2])),
-                contacts=res["contacts_dump"].get(1), load=fs * factor, break_load=fs,
+                cohesive_after_step1=first, moved=float(np.linalg.norm(coor[-1, 1, :2] - c0)),
+                contacts=res["contacts_dump"].get(1), dumps=res["contacts_dump"], load=fs * factor, break_load=fs,
                 sweeps=list(s["sweeps"]), converged=list(s["converged"]), wall=res["wall"])
