@@ -143,3 +143,21 @@ def test_crush_spec_rejects_spring_loading_and_bad_specs():
     bad = {**spec, "bodies": [{**spec["bodies"][0], "vertices": [[0, 0], [1, 0]]}]}
     with pytest.raises(InputError, match=r"spec.bodies\[0\].vertices"):
         driver.check_spec(bad)
+
+
+def test_twelve_cell_disk_first_step_agrees(lmgc90):
+    """The 12-cell rung: a disk of 12 cells (λ 0.5, seed 1, μs = 0), its first platen step
+    (2e-7 d) solved to convergence (Quad 1e-10, plain NLGS) in both codes, with the same cells
+    (LMGC90's scaled by 1 + 1e-6 about their centroids, the input-precision fix), points, masses
+    and platen speed: σ_F agrees to 1e-5."""
+    from bcm.brazilian import CrushParams, crush
+    from bcm.tessellation import generate
+
+    tess = generate(0.01, n_v=12, lam=0.5, seed=1)
+    p = CrushParams(sigma_c=1e7, mu_s=0.0, bond_law="point", loading="velocity", strain_step=2e-7, tol=1e-10,
+                    max_sweeps=100_000, accel="none", max_steps=1, break_velocity_factor=1e-6)
+    s_l, _ = driver.crush_lmgc90(tess, p, steps=1, prefix=lmgc90)
+    s_b = crush(tess, p).series
+    assert bool(s_l.converged.iloc[0]) and bool(s_b.converged.iloc[0])
+    assert s_l.sigma_F.iloc[0] == pytest.approx(s_b.sigma_F.iloc[0], rel=1e-5)
+    assert 0.1 < s_b.sigma_F.iloc[0] / 1e7 < 1.0  # the step carries load: not a trivial agreement

@@ -40,12 +40,16 @@ def row_of(series, summ, code, base, cap):
     sweeps = int(series.sweeps.sum())
     solve = float(series.wall_time.sum())
     cpts = float((series.sweeps * series.contacts).sum())
+    # CPU seconds of the solves: LMGC90's NLGS per step (process time of the LMGC90 process); bcm's
+    # whole crush loop (its summary's cpu_time: the solves and the per-step bookkeeping)
+    cpu = float(series.solve_cpu.sum()) if "solve_cpu" in series else float(summ.get("cpu_time", float("nan")))
     return dict(base, code=code, sigma_p_over_sigma_c=summ["sigma_p_over_sigma_c"], peak_step=int(summ["peak_step"]) + 1,
                 peak_capped=bool(not pk.converged and int(pk.sweeps) >= cap), peak_sweeps=int(pk.sweeps),
                 n_steps=len(series), nonconverged=int((~series.converged).sum()), sweeps=sweeps,
                 wall=float(summ["wall_time"]), solve_time=solve, us_per_step=1e6 * solve / len(series),
                 us_per_sweep=1e6 * solve / max(sweeps, 1), ns_per_contact_sweep=1e9 * solve / max(cpts, 1),
-                contacts_step1=int(series.contacts.iloc[0]))
+                contacts_step1=int(series.contacts.iloc[0]), cpu=cpu,
+                cpu_us_per_sweep=1e6 * cpu / max(sweeps, 1), cpu_ns_per_contact_sweep=1e9 * cpu / max(cpts, 1))
 
 
 def save(where, series, code, base):

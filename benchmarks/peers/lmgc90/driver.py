@@ -210,7 +210,13 @@ def lmgc90_series(res: dict, params: CrushParams, k: dict) -> pd.DataFrame:
         wall_time=np.asarray(s["solve_time"]), sweep_time=np.asarray(s["sweep_time"]),
         large_fragments=np.asarray(s["largest_fragments"]),
     ))
+    if "solve_cpu" in s:  # CPU time of the NLGS (prep, sweeps, checks, post) and of the sweeps alone
+        df["solve_cpu"] = np.asarray(s["solve_cpu"])
+        df["sweep_cpu"] = np.asarray(s["sweep_cpu"])
     df["broken_now"] = np.diff(np.concatenate([[0], df.broken.to_numpy()]))
+    if "platen_top_y" in s:  # the top platen's node (its centroid, th/2 above its face)
+        y0 = res["platen_top_y0"]
+        df["strain_platen"] = (y0 - np.asarray(s["platen_top_y"])) / d
     return df
 
 

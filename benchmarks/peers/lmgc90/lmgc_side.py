@@ -158,6 +158,7 @@ def run(spec, work):
     series["coor"] = []
     series["vel"] = []
     bonded0, cohesive0, pairs1 = None, 0, []
+    y0 = float(chipy.RBDY2_GetBodyVector("Coor_", stop["platen_top"] + 1)[1]) if stop else float("nan")
     peak, split_seen = -np.inf, False
     for step in range(1, int(spec["steps"]) + 1):
         chipy.IncrementStep()
@@ -166,21 +167,22 @@ def run(spec, work):
         chipy.ComputeFreeVelocity()
         chipy.SelectProxTactors()
         chipy.RecupRloc()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         chipy.nlgs_SetCheckType(norm, tol, relax)
         chipy.nlgs_ExPrep(stype)
-        sweeps, conv, tsweep = 0, False, 0.0
+        sweeps, conv, tsweep, csweep = 0, False, 0.0, 0.0
         while sweeps < cap:
             n = min(every, cap - sweeps)
-            ts = time.perf_counter()
+            ts, cs = time.perf_counter(), time.process_time()
             chipy.nlgs_ExIter(n)
             tsweep += time.perf_counter() - ts
+            csweep += time.process_time() - cs
             sweeps += n
             if chipy.nlgs_AfterIterCheck() == 0:
                 conv = True
                 break
         chipy.nlgs_ExPost()
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         chipy.StockRloc()
         chipy.ComputeDof()
         chipy.UpdateStep()
@@ -205,6 +207,8 @@ def run(spec, work):
         series["converged"].append(conv)
         series["solve_time"].append(t1 - t0)
         series["sweep_time"].append(tsweep)
+        series.setdefault("solve_cpu", []).append(c1 - c0)
+        series.setdefault("sweep_cpu", []).append(csweep)
         series["contacts"].append(int(len(st)))
         series["cohesive"].append(int(coh.sum()))
         series["bonded_pairs"].append(len(pairs))
@@ -216,6 +220,8 @@ def run(spec, work):
                               if not stop else
                               [list(np.asarray(chipy.RBDY2_GetBodyVector("Reac_", i + 1)))
                                for i in (stop["platen_bottom"], stop["platen_top"])])
+        if stop:
+            series.setdefault("platen_top_y", []).append(float(chipy.RBDY2_GetBodyVector("Coor_", stop["platen_top"] + 1)[1]))
         if not stop:
             series["coor"].append([list(np.asarray(chipy.RBDY2_GetBodyVector("Coor_", i + 1))) for i in range(nb)])
             series["vel"].append([list(np.asarray(chipy.RBDY2_GetBodyVector("V____", i + 1))) for i in range(nb)])
@@ -234,7 +240,8 @@ def run(spec, work):
                 break
     with open(os.path.join(work, "result.json"), "w") as f:
         json.dump(dict(series=series, status_codes={str(k): v for k, v in codes.items()},
-                       bonded_pairs_step1=bonded0, cohesive_step1=cohesive0, pairs_step1=pairs1), f)
+                       bonded_pairs_step1=bonded0, cohesive_step1=cohesive0, pairs_step1=pairs1,
+                       platen_top_y0=y0), f)
 
 
 if __name__ == "__main__":
