@@ -52,12 +52,34 @@ def row_of(series, summ, code, base, cap):
                 cpu_us_per_sweep=1e6 * cpu / max(sweeps, 1), cpu_ns_per_contact_sweep=1e9 * cpu / max(cpts, 1))
 
 
+def bcm_crush(tess, p, extrapolate):
+    """bcm's crush with its warm start's extrapolation set (CrushParams leaves it at the scene
+    default, 1: the last increment added; LMGC90's RecupRloc starts from the last impulses, 0)."""
+    import bcm.brazilian as bz
+
+    if extrapolate is None:
+        return crush(tess, p)
+    orig = bz.build
+
+    def build(tess_, params_):
+        scene, k = orig(tess_, params_)
+        scene.solver.extrapolate = float(extrapolate)
+        return scene, k
+
+    bz.build = build
+    try:
+        return bz.crush(tess, p)
+    finally:
+        bz.build = orig
+
+
 def save(where, series, code, base):
     if where is None:
         return
     where.mkdir(parents=True, exist_ok=True)
     name = f"{code}_nv{base['n_v']}_s{base['seed']}_mu{base['mu_s']:g}_st{base['strain_step']:g}.csv"
-    series[[c for c in ("step", "strain", "sigma_F", "sweeps", "converged", "contacts", "broken") if c in series]].to_csv(
+    series[[c for c in ("step", "strain", "sigma_F", "sweeps", "converged", "contacts", "broken", "broken_points")
+            if c in series]].to_csv(
         where / name, index=False)
 
 
@@ -74,6 +96,10 @@ def main(argv=None):
     ap.add_argument("--bvf", type=float, default=1e-6, help="bcm's break_velocity_factor")
     ap.add_argument("--scale", type=float, default=driver.SCALE)
     ap.add_argument("--first-step", action="store_true")
+    ap.add_argument("--bcm-extrapolate", type=float, default=None,
+                    help="bcm's warm-start extrapolation (default: bcm's own, 1; LMGC90's is 0)")
+    ap.add_argument("--stray", choices=("cohesive", "frictional"), default="cohesive",
+                    help="LMGC90's stray contacts of step 1: cohesive (as LMGC90 does) or frictional (bcm's bonds only)")
     ap.add_argument("--codes", nargs="+", default=["lmgc90", "bcm"])
     ap.add_argument("--series-dir", type=Path, default=None, help="write each crush's series here")
     ap.add_argument("--csv", type=Path, required=True)
@@ -88,19 +114,38 @@ def main(argv=None):
                     ms = 1 if a.first_step else a.max_steps
                     p = params_for(mu, st, a.tol, a.max_sweeps, ms, a.bvf)
                     base = dict(n_v=nv, lam=a.lam, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=a.max_sweeps,
-                                first_step=a.first_step, scale=a.scale, bvf=a.bvf)
+                                first_step=a.first_step, scale=a.scale, bvf=a.bvf, stray=a.stray,
+                                bcm_extrapolate=a.bcm_extrapolate if a.bcm_extrapolate is not None else 1.0)
                     if "lmgc90" in a.codes:
-                        series, summ = driver.crush_lmgc90(tess, p, scale=a.scale, steps=ms, prefix=prefix)
+                        series, summ = driver.crush_lmgc90(tess, p, scale=a.scale, steps=ms, prefix=prefix,
+                                                            stray=a.stray)
                         rows.append(row_of(series, summ, "lmgc90", base, a.max_sweeps))
+                        lost = summ["lost_step1"]
+                        rows[-1].update(lost1_tension=lost.get("noctc", 0),
+                                        lost1_shear=lost.get("slifw", 0) + lost.get("slibw", 0),
+                                        bond_points=summ["bond_points_step1"])
                         save(a.series_dir, series, "lmgc90", base)
                         print(rows[-1], flush=True)
                     if "bcm" in a.codes:
                         t0 = time.perf_counter()
-                        res = crush(tess, p)
+                        res = bcm_crush(tess, p, a.bcm_extrapolate)
                         res.summary["wall_time"] = time.perf_counter() - t0
                         s = res.series.copy()
                         rows.append(row_of(s, res.summary, "bcm", base, a.max_sweeps))
+                        b1 = res.bonds[res.bonds.break_step == 0]
+                        rows[-1].update(lost1_tension=int((b1.break_mode == "tension").sum()),
+                                        lost1_shear=int((b1.break_mode == "shear").sum()), bond_points=len(res.bonds))
                         save(a.series_dir, s, "bcm", base)
+                        print(rows[-1], flush=True)
+                    if "bcm_default" in a.codes and st == a.steps[0]:
+                        # bcm at its converged default (spring loading, side-plastic, NNCG, tol 1e-7):
+                        # the time to a converged σp, for the speed table
+                        q = CrushParams(sigma_c=1e7, mu_s=mu)
+                        t0 = time.perf_counter()
+                        res = crush(tess, q)
+                        res.summary["wall_time"] = time.perf_counter() - t0
+                        rows.append(row_of(res.series, res.summary, "bcm_default", dict(base, strain_step=float("nan")),
+                                           q.max_sweeps))
                         print(rows[-1], flush=True)
                     pd.DataFrame(rows).to_csv(a.csv, index=False)
 

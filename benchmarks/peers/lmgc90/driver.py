@@ -157,8 +157,15 @@ def solver_spec(params: CrushParams) -> dict:
 
 
 def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | None = None,
-               record_contacts=()) -> tuple[dict, dict]:
-    """(spec, constants) of the LMGC90 model of a velocity-driven crush of ``tess``."""
+               record_contacts=(), frictional_pairs=()) -> tuple[dict, dict]:
+    """(spec, constants) of the LMGC90 model of a velocity-driven crush of ``tess``.
+
+    ``frictional_pairs``: cell pairs (i < j) that share no side but are in contact at step 1 (stray
+    vertex contacts within the alert distance, which LMGC90 would make cohesive). Their cells get a
+    colour of their own, and the see table of each such pair is IQS_CLB at μs instead of
+    IQS_MOHR_DS_CLB. Only step 1 hands out cohesion, and a contact that forms later under
+    IQS_MOHR_DS_CLB is Coulomb at stfr = dyfr = μs (mod_tact_behav.f90, get_fric), so the colours
+    change nothing else."""
     if params.loading != "velocity":
         raise InputError("loading must be 'velocity' for the LMGC90 peer (LMGC90 drives a dof by velocity or "
                          f"force, not by a spring), got {params.loading!r}")
@@ -168,7 +175,12 @@ def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | 
     ybot = float(tess.boundary[:, 1].min())
     w, th = 1.5 * d, 0.25 * d
     rho = float(params.density)
-    bodies = [dict(vertices=tess.cell_vertices(c).tolist(), color="CELLx", density=rho) for c in range(tess.n_cells)]
+    own = sorted({c for pr in frictional_pairs for c in pr})
+    if len(own) > 9999:
+        raise InputError("frictional_pairs: at most 9999 cells can have a colour of their own")
+    colour = {c: f"C{k:04d}" for k, c in enumerate(own)}
+    bodies = [dict(vertices=tess.cell_vertices(c).tolist(), color=colour.get(c, "CELLx"), density=rho)
+              for c in range(tess.n_cells)]
     bodies.append(dict(vertices=[[-w / 2, ybot - th], [w / 2, ybot - th], [w / 2, ybot], [-w / 2, ybot]],
                        color="WALLx", density=rho, drive={"velocity": [0.0, 0.0, 0.0]}))
     bodies.append(dict(vertices=[[-w / 2, ytop], [w / 2, ytop], [w / 2, ytop + th], [-w / 2, ytop + th]],
@@ -178,6 +190,15 @@ def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | 
             "plate": dict(law="IQS_CLB", fric=float(params.platen_friction))}
     alert = float(params.alert_factor * d0)
     see = [dict(cd="CELLx", an="CELLx", law="cohes", alert=alert), dict(cd="CELLx", an="WALLx", law="plate", alert=alert)]
+    if own:
+        laws["fric_"] = dict(law="IQS_CLB", fric=mu)
+        stray = {tuple(sorted(pr)) for pr in frictional_pairs}
+        for i, a in enumerate(own):
+            see.append(dict(cd=colour[a], an="CELLx", law="cohes", alert=alert))
+            see.append(dict(cd=colour[a], an="WALLx", law="plate", alert=alert))
+            for b in own[i:]:
+                law = "fric_" if (a, b) in stray else "cohes"
+                see.append(dict(cd=colour[a], an=colour[b], law=law, alert=alert))
     n = tess.n_cells
     max_strain_steps = int(math.ceil(params.max_strain / params.strain_step))
     nsteps = steps if steps is not None else min(params.max_steps, max_strain_steps)
@@ -203,7 +224,7 @@ def lmgc90_series(res: dict, params: CrushParams, k: dict) -> pd.DataFrame:
     df = pd.DataFrame(dict(
         step=step - 1, time=np.asarray(s["time"]), strain=strain, strain_platen=strain, sigma_F=F / d,
         sigma_top=f_top / d, sigma_bottom=f_bot / d, sigma_contacts=np.nan, sigma_cells=np.nan, sigma_spring=np.nan,
-        broken=bonded0 - np.asarray(s["bonded_pairs"]), broken_points=res["cohesive_step1"] - np.asarray(s["cohesive"]),
+        broken=bonded0 - np.asarray(s["bonded_pairs"]), broken_points=res["cohesive_law_step1"] - np.asarray(s["cohesive"]),
         components=np.asarray(s["components"]), sweeps=np.asarray(s["sweeps"]), last_change=np.nan,
         error_estimate=np.nan, converged=np.asarray(s["converged"], bool), capped=False,
         contacts=np.asarray(s["contacts"]), cohesive_contacts=np.asarray(s["cohesive"]),
@@ -238,16 +259,32 @@ def summarize(series: pd.DataFrame, params: CrushParams, wall: float, code: str)
     )
 
 
+def stray_pairs(tess, params: CrushParams, *, scale: float = SCALE, prefix=None) -> set:
+    """Cell pairs in contact in LMGC90 at step 1 that share no side (one step, one sweep)."""
+    spec, _ = crush_spec(tess, params, scale=scale, steps=1)
+    spec["solver"] = {**spec["solver"], "max_sweeps": 1}
+    res = run_spec(spec, prefix=prefix)
+    sides = {(int(a), int(b)) for a, b in zip(tess.sides.cell_i, tess.sides.cell_j)}
+    return {tuple(p) for p in res["pairs_step1"]} - sides
+
+
 def crush_lmgc90(tess, params: CrushParams, out: Path | None = None, *, scale: float = SCALE, steps=None,
-                 prefix=None, work=None) -> tuple[pd.DataFrame, dict]:
-    spec, k = crush_spec(tess, params, scale=scale, steps=steps)
+                 prefix=None, work=None, stray: str = "cohesive") -> tuple[pd.DataFrame, dict]:
+    """Crush ``tess`` in LMGC90. ``stray``: 'cohesive' (LMGC90 as it is: every contact of step 1
+    cohesive) or 'frictional' (the stray contacts of step 1 made IQS_CLB: bcm's bonds only)."""
+    if stray not in ("cohesive", "frictional"):
+        raise InputError(f"stray must be 'cohesive' or 'frictional', got {stray!r}")
+    fr = sorted(stray_pairs(tess, params, scale=scale, prefix=prefix)) if stray == "frictional" else []
+    spec, k = crush_spec(tess, params, scale=scale, steps=steps, frictional_pairs=fr)
     res = run_spec(spec, work=work, prefix=prefix)
     series = lmgc90_series(res, params, k)
     summary = summarize(series, params, res["wall"], "lmgc90")
     sides = {(int(a), int(b)) for a, b in zip(tess.sides.cell_i, tess.sides.cell_j)}
     pairs1 = {tuple(p) for p in res["pairs_step1"]}
-    summary.update(bond_points_step1=int(res["cohesive_step1"]), bonded_pairs_step1=len(pairs1),
+    summary.update(cell_contacts_step1=int(res["cohesive_step1"]), bond_points_step1=int(res["cohesive_law_step1"]), bonded_pairs_step1=len(pairs1),
                    stray_pairs_step1=len(pairs1 - sides), sides_not_detected=len(sides - pairs1))
+    summary.update(lost_step1=res.get("lost_step1", {}))
+    summary.update(stray=stray, frictional_pairs=[list(p) for p in fr])
     summary.update(scale=scale, n_cells=tess.n_cells, tessellation=dict(tess.params), unmatched=UNMATCHED,
                    derived={kk: float(v) for kk, v in k.items()})
     if out is not None:

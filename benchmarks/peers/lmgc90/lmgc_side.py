@@ -100,14 +100,14 @@ def contacts(chipy):
     """PLPLx contacts of the last StockRloc: bodies (0-based), status codes, rows of get_all."""
     n = chipy.inter_handler_2D_getNb(chipy.PLPLx_ID)
     if n == 0:
-        return np.zeros((0, 2), int), np.zeros(0, int), np.zeros((0, 11))
+        return np.zeros((0, 2), int), np.zeros(0, int), np.zeros((0, 11)), np.zeros(0, int)
     allv = np.asarray(chipy.inter_handler_2D_getAll(chipy.PLPLx_ID))
     idata = np.asarray(chipy.inter_handler_2D_getAllIdata(chipy.PLPLx_ID))
     # idata columns: cdmodel, anmodel, icdbdy, ianbdy, cdtac, antac, icdtac, iantac, icdsci, iansci,
     # lawnb, status, nb_internal (mod_inter_handler_2D.f90, get_all_idata); rows of allv: coor(2),
     # t(2), n(2), rlt, rln, vlt, vln, gapTT (get_all), the reactions as forces (impulse / h)
     bods = idata[:, [2, 3]].astype(int) - 1
-    return bods, idata[:, 11].astype(int), allv
+    return bods, idata[:, 11].astype(int), allv, idata[:, 10].astype(int)
 
 
 def components(n_cells, pairs):
@@ -157,7 +157,7 @@ def run(spec, work):
     series["reac"] = []  # per body (fx, fy, m) the contact force on each body (Reac_ is a force), N/m
     series["coor"] = []
     series["vel"] = []
-    bonded0, cohesive0, pairs1 = None, 0, []
+    bonded0, cohesive0, pairs1, cohesive_law0, lost1 = None, 0, [], 0, {}
     y0 = float(chipy.RBDY2_GetBodyVector("Coor_", stop["platen_top"] + 1)[1]) if stop else float("nan")
     peak, split_seen = -np.inf, False
     for step in range(1, int(spec["steps"]) + 1):
@@ -190,7 +190,7 @@ def run(spec, work):
             norms = chipy.nlgs_GetAllNormCheck()  # pragma: no cover (optional)
         except AttributeError:
             norms = None
-        bods, st, allv = contacts(chipy)
+        bods, st, allv, lawnb = contacts(chipy)
         coh = st == mstck if mstck is not None else np.zeros(len(st), bool)
         cells = stop["cells"] if stop else nb
         cc = (bods[:, 0] < cells) & (bods[:, 1] < cells)
@@ -199,6 +199,11 @@ def run(spec, work):
             pairs1 = sorted({tuple(sorted(p)) for p in bods[cc].tolist()})
             bonded0 = len(pairs1)
             cohesive0 = int(cc.sum())
+            coh_law = 1 + list(spec["laws"]).index("cohes") if "cohes" in spec["laws"] else -1
+            cohesive_law0 = int((cc & (lawnb == coh_law)).sum())
+            # how the step-1 bond points lost their cohesion: the status of the end-of-step solve
+            lost = st[cc & (lawnb == coh_law) & ~coh]
+            lost1 = {codes.get(int(k), str(k)): int((lost == k).sum()) for k in np.unique(lost)}
         comp = components(cells, pairs)
         frac = stop["fracture_fraction"] if stop else 0.1
         series["step"].append(step)
@@ -240,7 +245,7 @@ def run(spec, work):
                 break
     with open(os.path.join(work, "result.json"), "w") as f:
         json.dump(dict(series=series, status_codes={str(k): v for k, v in codes.items()},
-                       bonded_pairs_step1=bonded0, cohesive_step1=cohesive0, pairs_step1=pairs1,
+                       bonded_pairs_step1=bonded0, cohesive_step1=cohesive0, pairs_step1=pairs1, cohesive_law_step1=cohesive_law0, lost_step1=lost1,
                        platen_top_y0=y0), f)
 
 

@@ -1,0 +1,61 @@
+# LMGC90 side by side (`snakemake -c2 peers`; not part of `all`): builds LMGC90 3.0.0 once into a
+# cache directory keyed on its source archive's sha256 (benchmarks/peers/lmgc90/ensure_lmgc90.sh,
+# outside the project), then crushes the same disks in LMGC90 and in bcm (`point` law, plain NLGS,
+# the same tolerance and sweep cap) and writes results/peers/lmgc90.md, the disk and speed table
+# results/tables/peer_lmgc90.csv, the first step solved to convergence
+# results/tables/peer_lmgc90_first_step.csv and the overlay of σ_F(ε) of both codes on one disk.
+# Timings depend on the machine and on what else runs: one job, both codes in it.
+
+PEER_DIR = "benchmarks/peers/lmgc90"
+
+
+rule peers:
+    input:
+        "results/peers/lmgc90.md",
+
+
+rule peer_lmgc90_build:
+    input:
+        f"{PEER_DIR}/ensure_lmgc90.sh",
+    output:
+        "results/peers/lmgc90_prefix.txt",
+    log:
+        "results/logs/peer_lmgc90_build.log",
+    shell:
+        "bash {input} > {output} 2> {log}"
+
+
+rule peer_lmgc90_compare:
+    input:
+        prefix="results/peers/lmgc90_prefix.txt",
+        driver=f"{PEER_DIR}/driver.py",
+        side=f"{PEER_DIR}/lmgc_side.py",
+        compare=f"{PEER_DIR}/compare.py",
+    output:
+        disks="results/tables/peer_lmgc90.csv",
+        first="results/tables/peer_lmgc90_first_step.csv",
+    log:
+        "results/logs/peer_lmgc90_compare.log",
+    threads: 1
+    shell:
+        "export LMGC90_PREFIX=$(cat {input.prefix}); ("
+        "nice python {input.compare} --nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 "
+        "--max-sweeps 300000 --first-step --csv {output.first} && "
+        "nice python {input.compare} --nv 100 150 200 --seeds 1 --mu 0 0.3 1 --steps 2e-7 2e-8 "
+        "--tol 1e-6 --max-sweeps 3000 --max-steps 300 --series-dir results/peers/series "
+        "--csv {output.disks}) > {log} 2>&1"
+
+
+rule peer_lmgc90_report:
+    input:
+        disks="results/tables/peer_lmgc90.csv",
+        first="results/tables/peer_lmgc90_first_step.csv",
+        report=f"{PEER_DIR}/report.py",
+    output:
+        md="results/peers/lmgc90.md",
+        png="results/figures/peer_lmgc90_overlay.png",
+    log:
+        "results/logs/peer_lmgc90_report.log",
+    shell:
+        "python {input.report} --disks {input.disks} --first {input.first} --series-dir results/peers/series "
+        "--md {output.md} --fig {output.png} > {log} 2>&1"
