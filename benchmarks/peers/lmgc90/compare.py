@@ -29,10 +29,10 @@ from bcm.brazilian import CrushParams, crush  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 
-def params_for(mu, step, tol, max_sweeps, max_steps, bvf):
+def params_for(mu, step, tol, max_sweeps, max_steps, bvf, order="interleaved"):
     return CrushParams(sigma_c=1e7, mu_s=mu, bond_law="point", platen_friction=0.3, loading="velocity",
                        strain_step=step, tol=tol, max_sweeps=max_sweeps, accel="none", max_steps=max_steps,
-                       break_velocity_factor=bvf)
+                       break_velocity_factor=bvf, order=order)
 
 
 def row_of(series, summ, code, base, cap):
@@ -96,6 +96,9 @@ def main(argv=None):
     ap.add_argument("--bvf", type=float, default=1e-6, help="bcm's break_velocity_factor")
     ap.add_argument("--scale", type=float, default=driver.SCALE)
     ap.add_argument("--first-step", action="store_true")
+    ap.add_argument("--lmgc90-order", choices=("detection", "reverse"), default="detection",
+                    help="LMGC90's contact loop: in detection order or reversed")
+    ap.add_argument("--bcm-order", choices=("interleaved", "storage"), default="interleaved")
     ap.add_argument("--bcm-extrapolate", type=float, default=None,
                     help="bcm's warm-start extrapolation (default: bcm's own, 1; LMGC90's is 0)")
     ap.add_argument("--stray", choices=("cohesive", "frictional"), default="cohesive",
@@ -112,13 +115,14 @@ def main(argv=None):
             for mu in a.mu:
                 for st in a.steps:
                     ms = 1 if a.first_step else a.max_steps
-                    p = params_for(mu, st, a.tol, a.max_sweeps, ms, a.bvf)
+                    p = params_for(mu, st, a.tol, a.max_sweeps, ms, a.bvf, a.bcm_order)
                     base = dict(n_v=nv, lam=a.lam, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=a.max_sweeps,
                                 first_step=a.first_step, scale=a.scale, bvf=a.bvf, stray=a.stray,
-                                bcm_extrapolate=a.bcm_extrapolate if a.bcm_extrapolate is not None else 1.0)
+                                bcm_extrapolate=a.bcm_extrapolate if a.bcm_extrapolate is not None else 1.0,
+                                lmgc90_order=a.lmgc90_order, bcm_order=a.bcm_order)
                     if "lmgc90" in a.codes:
                         series, summ = driver.crush_lmgc90(tess, p, scale=a.scale, steps=ms, prefix=prefix,
-                                                            stray=a.stray)
+                                                            stray=a.stray, order=a.lmgc90_order)
                         rows.append(row_of(series, summ, "lmgc90", base, a.max_sweeps))
                         lost = summ["lost_step1"]
                         rows[-1].update(lost1_tension=lost.get("noctc", 0),

@@ -269,13 +269,16 @@ def stray_pairs(tess, params: CrushParams, *, scale: float = SCALE, prefix=None)
 
 
 def crush_lmgc90(tess, params: CrushParams, out: Path | None = None, *, scale: float = SCALE, steps=None,
-                 prefix=None, work=None, stray: str = "cohesive") -> tuple[pd.DataFrame, dict]:
+                 prefix=None, work=None, stray: str = "cohesive", order: str = "detection") -> tuple[pd.DataFrame, dict]:
     """Crush ``tess`` in LMGC90. ``stray``: 'cohesive' (LMGC90 as it is: every contact of step 1
     cohesive) or 'frictional' (the stray contacts of step 1 made IQS_CLB: bcm's bonds only)."""
     if stray not in ("cohesive", "frictional"):
         raise InputError(f"stray must be 'cohesive' or 'frictional', got {stray!r}")
     fr = sorted(stray_pairs(tess, params, scale=scale, prefix=prefix)) if stray == "frictional" else []
+    if order not in ("detection", "reverse"):
+        raise InputError(f"order must be 'detection' or 'reverse', got {order!r}")
     spec, k = crush_spec(tess, params, scale=scale, steps=steps, frictional_pairs=fr)
+    spec["solver"]["order"] = order
     res = run_spec(spec, work=work, prefix=prefix)
     series = lmgc90_series(res, params, k)
     summary = summarize(series, params, res["wall"], "lmgc90")

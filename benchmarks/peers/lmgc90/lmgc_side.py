@@ -14,7 +14,7 @@ SI values only:
 * ``laws``: ``{name: {"law": "IQS_MOHR_DS_CLB" | "IQS_CLB", params...}}``;
 * ``see``: list of ``{"cd": color, "an": color, "law": name, "alert": m}`` (PLPLx);
 * ``dt``, ``theta``, ``steps``; ``solver``: ``{"type", "norm", "tol", "relax",
-  "check_every", "max_sweeps"}``;
+  "check_every", "max_sweeps", "order" (optional: "detection", the default, or "reverse")}``;
 * ``scale``: each polygon is scaled by this factor about its centroid before it is written
   (1 + 1e-6 in the crush: the input-precision fix, docs/peers.md);
 * ``stop`` (optional): ``{"platen_top": i, "platen_bottom": j, "cells": n, "d": m,
@@ -170,6 +170,8 @@ def run(spec, work):
         t0, c0 = time.perf_counter(), time.process_time()
         chipy.nlgs_SetCheckType(norm, tol, relax)
         chipy.nlgs_ExPrep(stype)
+        if sv.get("order", "detection") == "reverse":  # the contact loop run backwards (reverse_nlgs)
+            chipy.nlgs_ReverseContactOrder()
         sweeps, conv, tsweep, csweep = 0, False, 0.0, 0.0
         while sweeps < cap:
             n = min(every, cap - sweeps)

@@ -13,32 +13,59 @@ from pathlib import Path
 import pandas as pd
 
 
+KEY = ["n_v", "seed", "mu_s", "strain_step"]
+
+
+def joined(a: pd.DataFrame, b: pd.DataFrame, sa: str, sb: str) -> pd.DataFrame:
+    return a.merge(b, on=KEY, suffixes=(sa, sb)).set_index(KEY)
+
+
 def disk_table(df: pd.DataFrame) -> str:
-    key = ["n_v", "seed", "mu_s", "strain_step"]
-    lm = df[df.code == "lmgc90"].set_index(key)
-    bc = df[df.code == "bcm"].set_index(key)
-    j = lm.join(bc, lsuffix="_lmgc90", rsuffix="_bcm", how="inner")
-    j["ratio"] = j.sigma_p_over_sigma_c_bcm / j.sigma_p_over_sigma_c_lmgc90
-    lines = ["| μs | platen step (d) | disks | LMGC90 σp/σc | bcm `point` σp/σc | bcm / LMGC90: median [range] | "
-             "peak step LMGC90 / bcm | peak step capped LMGC90 / bcm |", "|---|---|---|---|---|---|---|---|"]
+    j = joined(df[df.code == "lmgc90"], df[df.code == "bcm"], "_l", "_b")
+    j["ratio"] = j.sigma_p_over_sigma_c_b / j.sigma_p_over_sigma_c_l
+    lines = ["| μs | platen step (d) | disks | LMGC90 σp/σc, median [range] | bcm `point` σp/σc, median [range] | "
+             "bcm / LMGC90 per disk: median [range] | peak step LMGC90; bcm | peak step capped LMGC90; bcm |",
+             "|---|---|---|---|---|---|---|---|"]
     for (mu, st), g in j.groupby(level=["mu_s", "strain_step"]):
+        def mr(x):
+            return f"{x.median():.3f} [{x.min():.3f}, {x.max():.3f}]"
         lines.append(
-            f"| {mu:g} | {st:g} | {len(g)} | {', '.join(f'{x:.4f}' for x in g.sigma_p_over_sigma_c_lmgc90)} | "
-            f"{', '.join(f'{x:.4f}' for x in g.sigma_p_over_sigma_c_bcm)} | {g.ratio.median():.4f} "
-            f"[{g.ratio.min():.4f}, {g.ratio.max():.4f}] | "
-            f"{', '.join(str(a) + '/' + str(b) for a, b in zip(g.peak_step_lmgc90, g.peak_step_bcm))} | "
-            f"{sum(g.peak_capped_lmgc90)}/{len(g)} / {sum(g.peak_capped_bcm)}/{len(g)} |")
+            f"| {mu:g} | {st:g} | {len(g)} | {mr(g.sigma_p_over_sigma_c_l)} | {mr(g.sigma_p_over_sigma_c_b)} | "
+            f"{mr(g.ratio)} | {', '.join(str(x) for x in g.peak_step_l)}; {', '.join(str(x) for x in g.peak_step_b)} | "
+            f"{int(g.peak_capped_l.sum())}/{len(g)}; {int(g.peak_capped_b.sum())}/{len(g)} |")
+    return "\n".join(lines)
+
+
+def variant_table(main: pd.DataFrame, other: pd.DataFrame, code: str, label: str) -> str:
+    """σp of a variant run over the main run's, same code, disk by disk."""
+    j = joined(main[main.code == code], other[other.code == code], "_m", "_v")
+    j["ratio"] = j.sigma_p_over_sigma_c_v / j.sigma_p_over_sigma_c_m
+    lines = [f"| μs | platen step (d) | disks | {label} / main: median [range] |", "|---|---|---|---|"]
+    for (mu, st), g in j.groupby(level=["mu_s", "strain_step"]):
+        lines.append(f"| {mu:g} | {st:g} | {len(g)} | {g.ratio.median():.3f} [{g.ratio.min():.3f}, {g.ratio.max():.3f}] |")
+    return "\n".join(lines)
+
+
+def loss_table(df: pd.DataFrame) -> str:
+    if "lost1_tension" not in df:
+        return ""
+    lines = ["| μs | platen step (d) | step-1 losses LMGC90: noctc + slide (of its bond points) | "
+             "bcm: tension + shear (of its bond points) |", "|---|---|---|---|"]
+    j = joined(df[df.code == "lmgc90"], df[df.code == "bcm"], "_l", "_b")
+    for (mu, st), g in j.groupby(level=["mu_s", "strain_step"]):
+        lines.append(f"| {mu:g} | {st:g} | {int(g.lost1_tension_l.sum())} + {int(g.lost1_shear_l.sum())} "
+                     f"({int(g.bond_points_l.sum())}) | {int(g.lost1_tension_b.sum())} + {int(g.lost1_shear_b.sum())} "
+                     f"({int(g.bond_points_b.sum())}) |")
     return "\n".join(lines)
 
 
 def speed_table(df: pd.DataFrame) -> str:
-    lines = ["| code | crushes | steps | sweeps | wall per crush (s, median) | µs per step | µs per sweep | "
-             "ns per contact point and sweep |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| code | crushes | steps | sweeps | wall per crush, median (s) | CPU per step (ms) | CPU per sweep (µs) | "
+             "CPU per contact point and sweep (ns) |", "|---|---|---|---|---|---|---|---|"]
     for code, g in df.groupby("code"):
-        solve = g.solve_time.sum()
         lines.append(f"| {code} | {len(g)} | {g.n_steps.sum()} | {g.sweeps.sum()} | {g.wall.median():.2f} | "
-                     f"{1e6 * solve / g.n_steps.sum():.0f} | {1e6 * solve / g.sweeps.sum():.1f} | "
-                     f"{(g.ns_per_contact_sweep * g.sweeps).sum() / g.sweeps.sum():.0f} |")
+                     f"{1e3 * g.cpu.sum() / g.n_steps.sum():.1f} | {1e6 * g.cpu.sum() / g.sweeps.sum():.1f} | "
+                     f"{(g.cpu_ns_per_contact_sweep * g.sweeps).sum() / g.sweeps.sum():.0f} |")
     return "\n".join(lines)
 
 
@@ -56,7 +83,9 @@ def overlay(series_dir: Path, fig: Path, df: pd.DataFrame):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    r = df[(df.code == "lmgc90")].sort_values(["strain_step", "mu_s"]).iloc[-1]
+    lm = df[df.code == "lmgc90"]
+    pick = lm[(lm.n_v == 100) & (lm.seed == 1) & (lm.mu_s == 0.3) & (lm.strain_step == 2e-8)]
+    r = (pick if len(pick) else lm).iloc[0]
     stem = f"nv{r.n_v}_s{r.seed}_mu{r.mu_s:g}_st{r.strain_step:g}.csv"
     fig.parent.mkdir(parents=True, exist_ok=True)
     f, ax = plt.subplots(figsize=(5, 3.5))
@@ -81,16 +110,27 @@ def main(argv=None):
     ap.add_argument("--series-dir", type=Path, required=True)
     ap.add_argument("--md", type=Path, required=True)
     ap.add_argument("--fig", type=Path, required=True)
+    ap.add_argument("--bcm-extrapolate1", type=Path, default=None, help="bcm with its own warm start (extrapolate 1)")
+    ap.add_argument("--stray-cohesive", type=Path, default=None, help="LMGC90 with its stray contacts cohesive")
     a = ap.parse_args(argv)
     disks = pd.read_csv(a.disks)
     first = pd.read_csv(a.first)
     stem = overlay(a.series_dir, a.fig, disks)
+    extra = ""
+    if a.bcm_extrapolate1 is not None and a.bcm_extrapolate1.exists():
+        extra += ("\n\n## bcm with its own warm start (extrapolate 1)\n\n"
+                  + variant_table(disks, pd.read_csv(a.bcm_extrapolate1), "bcm", "bcm, extrapolate 1"))
+    if a.stray_cohesive is not None and a.stray_cohesive.exists():
+        extra += ("\n\n## LMGC90 with its stray contacts of step 1 cohesive (LMGC90 as it is)\n\n"
+                  + variant_table(disks, pd.read_csv(a.stray_cohesive), "lmgc90", "LMGC90, stray cohesive"))
     text = f"""# LMGC90 beside bcm
 
 The same disks, cells, contact points, masses and platen speed in both codes (benchmarks/peers/lmgc90;
 how and why: docs/peers.md). bcm runs its `point` law with plain NLGS, the same Quad tolerance,
-sweep cap and check interval, and a break velocity of 1e-6 × the platen speed (LMGC90 has no
-slip threshold). Velocity loading; σp is the largest σ_F up to the fracture step.
+sweep cap and check interval, a break velocity of 1e-6 × the platen speed (LMGC90 has no slip
+threshold) and LMGC90's warm start (no extrapolation); LMGC90 runs with each cell scaled by
+1 + 1e-6 about its centroid and its stray step-1 contacts frictional. Velocity loading; σp is
+the largest σ_F up to the fracture step (two fragments of at least 10 % of the cells).
 
 ## The first step of an n_v = 100 disk
 
@@ -100,12 +140,20 @@ slip threshold). Velocity loading; σp is the largest σ_F up to the fracture st
 
 {disk_table(disks)}
 
+How the bond points lost their cohesion at the end of step 1, summed over the disks:
+
+{loss_table(disks)}{extra}
+
 ## Speed, both codes in the same run
 
 {speed_table(disks)}
 
-Timings are of the solve (the contact search and the NLGS of each step); the cores were shared
-with other jobs, so only the ratio in one run is meaningful. Overlay: {a.fig.name} ({stem}).
+CPU seconds: LMGC90's are the process time of its NLGS calls (prep, sweeps, checks, post) per
+step; bcm's are its crush loop's (`cpu_time`: the solves and the per-step bookkeeping), so bcm's
+are an upper bound. `bcm_default` is bcm at its converged default (spring loading,
+side-plastic, NNCG, tol 1e-7), the time to a converged σp, with σp not comparable to the
+velocity-driven rows. The cores were shared with another run, which inflates wall times; the
+CPU times are the comparable ones. Overlay: {a.fig.name} ({stem}).
 """
     a.md.parent.mkdir(parents=True, exist_ok=True)
     a.md.write_text(text)
