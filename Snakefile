@@ -46,6 +46,7 @@ include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/readings.smk"
 include: "workflow/rules/cache_check.smk"
 include: "workflow/rules/accuracy.smk"
+include: "workflow/rules/levers.smk"
 
 
 localrules:
@@ -59,6 +60,9 @@ localrules:
     readings,
     readings_report,
     fig_readings,
+    lever_check,
+    levers_report,
+    levers,
 
 
 rule all:

@@ -27,6 +27,11 @@ FIGURES = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
 # job, requested only by these figures' aggregates, never by a crush.
 LIMIT_FIGURES = ("fig5", "fig6")
 READING_FACTORS = ("bond_law", "pole", "platen_friction", "regime")
+# The figures that may adopt a speed lever (their config block's ``lever``), and the fields a
+# lever may set: the numerics of a crush, never the model (material, loading mode, disk).
+LEVER_FIGURES = ("fig6", "fig7", "fig9")
+LEVER_FIELDS = ("tol", "norm", "relax", "order", "accel", "max_sweeps", "check_every", "load_step",
+                "post_peak_sweeps", "post_peak_drop", "post_peak_start")
 
 
 def crush_defaults():
@@ -79,6 +84,8 @@ class Plan:
         self.tess, self.runs, self.limits, self.readings = {}, {}, {}, {}
         self.fig_runs = {f: [] for f in FIGURES + ["readings"]}
         self.fig_tess = {f: [] for f in FIGURES}
+        self.lever_sets = {}
+        self._check_levers()
         self._plan_figures()
         self._plan_readings()
         for fig in LIMIT_FIGURES:
@@ -104,7 +111,10 @@ class Plan:
         self.tess[tid] = spec
         return tid
 
-    def run_id(self, tid, fig, snapshots=False, **over):
+    def run_id(self, tid, fig, snapshots=False, lever=None, **over):
+        """The crush of tessellation ``tid`` for figure ``fig``: the CrushParams defaults, the config's
+        ``crush`` block, the figure's, the ``lever`` settings (a dict, or None) and ``over`` (the
+        figure's swept values), each over the last."""
         config = self.config
         swept = set(over) & set(config[fig].get("crush", {}))
         if swept:
@@ -116,6 +126,7 @@ class Plan:
         crush = dict(self.defaults)
         crush.update(config["crush"])
         crush.update(config[fig].get("crush", {}))
+        crush.update(lever or {})
         crush.update(over)
         crush["snapshots"] = bool(snapshots)
         crush = {k: crush[k] for k in self.defaults}
@@ -155,15 +166,16 @@ class Plan:
             for sc in c["sigma_c"]:
                 runs["fig5"].append({"run": self.run_id(t, "fig5", sigma_c=sc), "sigma_c_set": sc, "sample": k})
         c = config["fig6"]
+        lever_mu = (c.get("lever") or {}).get("mu_s", [])
         for k in range(c["samples"]):
             t = self.tess_id(c["lam"], c["seed"] + k, n_v=c["n_v"])
             for mu in c["mu_s"]:
-                runs["fig6"].append({"run": self.run_id(t, "fig6", mu_s=mu), "mu_s_set": mu, "sample": k})
+                self._figure_run("fig6", t, {"mu_s_set": mu, "sample": k}, lever=mu in lever_mu, mu_s=mu)
         c = config["fig7"]
         for lam in c["lam"]:
             for k in range(c["samples"]):
                 t = self.tess_id(lam, c["seed"] + k, n_v=c["n_v"])
-                runs["fig7"].append({"run": self.run_id(t, "fig7"), "lam": lam, "sample": k})
+                self._figure_run("fig7", t, {"lam": lam, "sample": k})
         c = config["fig8"]
         t = self.tess_id(c["lam"], c["seed"], n_v=c["n_v"])
         runs["fig8"].append({"run": self.run_id(t, "fig8", snapshots=True), "lam": c["lam"]})
@@ -178,9 +190,45 @@ class Plan:
                 raise ValueError(f"config key fig9.{series}: {exc}") from None
             for k in range(c["samples"]):
                 t = self.tess_id(lam, c["seed"] + k, d0=d0, d=d)
-                runs["fig9"].append(
-                    {"run": self.run_id(t, "fig9"), "series": series, "d": d, "d0": d0, "lam": lam, "sample": k}
+                self._figure_run("fig9", t, {"series": series, "d": d, "d0": d0, "lam": lam, "sample": k})
+
+    def _check_levers(self):
+        """A figure's ``lever`` sets numerics only (:data:`LEVER_FIELDS`), and is validated on at
+        least min(20, samples) disks per set: the contract of docs/accuracy.md, "Speed levers"."""
+        for fig in LEVER_FIGURES:
+            lev = self.config[fig].get("lever")
+            if lev is None:
+                continue
+            bad = sorted(set(lev["crush"]) - set(LEVER_FIELDS))
+            if bad:
+                raise ValueError(
+                    f"config key {fig}.lever.crush.{bad[0]}: a lever sets the numerics only "
+                    f"({', '.join(LEVER_FIELDS)})"
                 )
+            samples = self.config[fig]["samples"]
+            need = min(20, samples)
+            if not need <= lev["validate_samples"] <= samples:
+                raise ValueError(
+                    f"config key {fig}.lever.validate_samples: {lev['validate_samples']}; must be "
+                    f">= min(20, {fig}.samples) = {need} and <= {fig}.samples = {samples}"
+                )
+            if fig == "fig6":
+                missing = sorted(set(lev.get("mu_s", [])) - set(self.config["fig6"]["mu_s"]))
+                if missing:
+                    raise ValueError(f"config key fig6.lever.mu_s: {missing[0]:g} is not one of fig6.mu_s")
+
+    def _figure_run(self, fig, tid, labels, lever=True, **over):
+        """Plan the crush of one figure row: with the figure's lever where it has one that applies
+        to this row (``lever``) and is adopted, and the row's validation pair where its sample is
+        one of the lever's first ``validate_samples``."""
+        lev = self.config[fig].get("lever") if lever else None
+        if lev is not None and labels["sample"] < lev["validate_samples"]:
+            sets = self.lever_sets.setdefault(fig, {"reference": [], "lever": []})
+            sets["reference"].append({"run": self.run_id(tid, fig, **over), **labels})
+            sets["lever"].append({"run": self.run_id(tid, fig, lever=lev["crush"], **over), **labels})
+        adopted = lev is not None and lev["adopted"]
+        rid = self.run_id(tid, fig, lever=lev["crush"] if adopted else None, **over)
+        self.fig_runs[fig].append({"run": rid, **labels})
 
     @staticmethod
     def reading_name(r):

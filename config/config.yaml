@@ -86,6 +86,18 @@ fig6:
   samples: 9
   mu_s: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
   crush: {sigma_c: 1.0e+7}
+  # A speed lever of a figure: numerics laid over its crush settings, used by the figure once
+  # `adopted`, after `snakemake -c2 levers` has shown on the figure's first `validate_samples`
+  # disks of every set (>= 20, or all of a smaller set) that it moves each statistic the figure
+  # reports by <= 0.2 of its 95 % half-interval and each mean sigma_p by <= 1 % (docs/accuracy.md,
+  # "Speed levers"; results/tables/lever_<fig>.csv, results/levers.md). Here only at mu_s <= 0.3:
+  # at 0.6 the same lever moved the mean by -12 % [-19, -5] on these 9 disks (the peaks there
+  # depend on the load path; results/tables/bench_lever_stats_fig6_mu0.6_summary.csv).
+  lever:
+    crush: {tol: 3.0e-7, max_sweeps: 10000}
+    mu_s: [0.0, 0.1, 0.2, 0.3]
+    validate_samples: 9
+    adopted: false
 
 # Fig 7: Weibull statistics vs lambda: five lambda in [0, 0.8], 30 tessellations each.
 # n_v = 1000 as the paper's text says (the caption says 500); mu_s = 0.3, sigma_c = 10 MPa.
@@ -95,6 +107,10 @@ fig7:
   seed: 1001
   samples: 30
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
+  lever:   # see fig6.lever; validated on the first 20 disks of each lambda
+    crush: {tol: 3.0e-7, max_sweeps: 10000}
+    validate_samples: 20
+    adopted: false
 
 # Fig 8: normal-force network just before rupture.
 fig8:
@@ -119,6 +135,10 @@ fig9:
     d: [0.004, 0.005, 0.006, 0.008, 0.010, 0.012, 0.014, 0.016]
     lam: [0.8]
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
+  lever:   # see fig6.lever; validated on all 11 disks of each (d, d0, lambda)
+    crush: {tol: 3.0e-7, max_sweeps: 10000}
+    validate_samples: 11
+    adopted: false
 
 # ---------------------------------------------------------------------------------------------
 # Readings study (`snakemake -c2 readings` -> results/readings.md, results/tables/readings.csv,

@@ -10,6 +10,8 @@ AGG_NEEDS = {
     "fig9": {"series": [], "network": False, "tess": False},
     "readings": {"series": [], "network": False, "tess": False},
 }
+for _name in AGG_RUNS:
+    AGG_NEEDS.setdefault(_name, {"series": [], "network": False, "tess": False})
 
 
 rule aggregate_fig1:
@@ -42,7 +44,7 @@ rule aggregate:
             else []
         ),
         tess=lambda w: (
-            [f"results/tess/{RUNS[r['run']]['tess']}.parquet" for r in FIG_RUNS[w.fig]]
+            [f"results/tess/{RUNS[r['run']]['tess']}.parquet" for r in AGG_RUNS[w.fig]]
             if AGG_NEEDS[w.fig]["tess"]
             else []
         ),
@@ -53,11 +55,11 @@ rule aggregate:
     log:
         "results/logs/aggregate/{fig}.log",
     wildcard_constraints:
-        fig="fig4|fig5|fig6|fig7|fig8|fig9|readings",
+        fig="|".join(n for n in AGG_RUNS if n != "fig1"),
     conda:
         "../envs/bcm.yaml"
     params:
-        runs=lambda w: FIG_RUNS[w.fig],
+        runs=lambda w: AGG_RUNS[w.fig],
         needs=lambda w: AGG_NEEDS[w.fig],
     script:
         "../scripts/aggregate.py"

@@ -84,7 +84,7 @@ def crush_prefix(rid):
 
 
 def fig_run_files(fig, ext):
-    return [f"{crush_prefix(r['run'])}.{ext}" for r in FIG_RUNS[fig]]
+    return [f"{crush_prefix(r['run'])}.{ext}" for r in AGG_RUNS[fig]]
 
 
 def strict_integers(cfg, schema_path):
@@ -135,6 +135,16 @@ strict_integers(
 PLAN = Plan(config)  # its attributes: bcm.plan.Plan
 TESS, RUNS, LIMITS = PLAN.tess, PLAN.runs, PLAN.limits
 FIG_RUNS, FIG_TESS, READINGS = PLAN.fig_runs, PLAN.fig_tess, PLAN.readings
+# The run lists that can be aggregated: each figure's, and the two runs of each validation disk of
+# a figure's speed lever ("<fig>_lever_reference", "<fig>_lever_lever"; workflow/rules/levers.smk).
+AGG_RUNS = {
+    **FIG_RUNS,
+    **{
+        f"{fig}_lever_{kind}": rows
+        for fig, sets in PLAN.lever_sets.items()
+        for kind, rows in sets.items()
+    },
+}
 
 
 # Scheduling: longest crushes first. Snakemake starts the ready jobs of highest priority first, so

@@ -54,6 +54,20 @@ $defs:
       disk_sweep: {type: object, minProperties: 1, maxProperties: 1, additionalProperties: {type: array, minItems: 1}}
       limit: {type: boolean}
       timeout: {type: number, exclusiveMinimum: 0}
+  lever:
+    # a speed lever of a figure (bcm.plan.Plan, LEVER_FIELDS) and its validation
+    # (`snakemake -c2 levers`; docs/accuracy.md, "Speed levers")
+    type: object
+    additionalProperties: false
+    required: [crush, adopted, validate_samples]
+    properties:
+      crush: {$ref: "#/$defs/crush"}
+      adopted: {type: boolean}
+      validate_samples: {type: integer, minimum: 1}
+      mu_s:
+        type: array
+        uniqueItems: true
+        items: {type: number, minimum: 0}
   crush:
     # bcm.params.crush_schema(), the ranges of bcm.params.CRUSH (tests/test_params_one_source.py)
     description: fields of bcm.brazilian.CrushParams (snapshots is set by the workflow)
@@ -243,6 +257,7 @@ properties:
         uniqueItems: true
         items: {type: number, minimum: 0}
       crush: {$ref: "#/$defs/crush"}
+      lever: {$ref: "#/$defs/lever"}
   fig7:
     type: object
     additionalProperties: false
@@ -253,6 +268,7 @@ properties:
       seed: {$ref: "#/$defs/seed"}
       samples: {type: integer, minimum: 3}
       crush: {$ref: "#/$defs/crush"}
+      lever: {$ref: "#/$defs/lever"}
   fig8:
     type: object
     additionalProperties: false
@@ -286,3 +302,4 @@ properties:
           d: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/pos"}}
           lam: {$ref: "#/$defs/lamlist"}
       crush: {$ref: "#/$defs/crush"}
+      lever: {$ref: "#/$defs/lever"}

@@ -16,19 +16,7 @@ import pandas as pd  # noqa: E402
 figlib.style()
 ci = snakemake.params.stats["ci"]
 df = pd.read_parquet(snakemake.input.data)
-rows = []
-for mu, g in df.groupby("mu_s_set"):
-    f = g[figlib.failed(g)]
-    y = f.sigma_p_over_sigma_c.to_numpy()
-    mean, lo, hi = figlib.mean_ci(y, ci)
-    rows.append(dict(mu_s=mu, n=len(g), n_failed=len(f), fraction_failed=len(f) / len(g), mean=mean,
-                     std=float(y.std(ddof=1)) if len(y) > 1 else np.nan, ci_lo=lo, ci_hi=hi,
-                     min=float(y.min()) if len(y) else np.nan, max=float(y.max()) if len(y) else np.nan,
-                     censored_at_min=float(g[~figlib.failed(g)].sigma_p_over_sigma_c.min()) if len(f) < len(g) else np.nan,
-                     limit_mean_bounded=float(g[g.limit_status == "bounded"].limit_sigma_over_sigma_c.mean())
-                     if (g.limit_status == "bounded").any() else np.nan,
-                     limit_n_unbounded=int((g.limit_status != "bounded").sum())))
-t = pd.DataFrame(rows)
+t = figlib.fig6_table(df, ci)
 # constrained layout: the legend below the axes (fig.legend "outside") gets its own room, so it can
 # never cover data, whatever the values (the mu_s 0.6-1 points and their bars fill the right side)
 fig, ax = plt.subplots(figsize=(5.5, 4.2), layout="constrained")

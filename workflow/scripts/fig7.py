@@ -5,7 +5,6 @@ with the prediction sigma_w Gamma(1 + 1/m).
 Weibull by censoring-aware MLE with the (N-2)/(N-0.68) unbiasing factor and a Monte Carlo pivot
 interval (figlib). Runs that did not fail are right-censored at the stress they held.
 """
-import math
 import os
 import sys
 
@@ -18,20 +17,7 @@ import pandas as pd  # noqa: E402
 figlib.style()
 st = snakemake.params.stats
 df = pd.read_parquet(snakemake.input.data)
-rows = []
-for i, (lam, g) in enumerate(df.groupby("lam")):
-    fmask = figlib.failed(g)
-    x = g[fmask].sigma_p.to_numpy()
-    c = g[~fmask].sigma_p.to_numpy()
-    w = figlib.weibull_fit(x, c, ci=st["ci"], n_boot=st["n_boot"], seed=st["seed"] + i)
-    sc = float(g.p_sigma_c.iloc[0])
-    mean = float(x.mean()) if len(x) else np.nan
-    pred = w["sigma_w"] * math.gamma(1 + 1 / w["m"]) if np.isfinite(w["m"]) and w["m"] > 0 else np.nan
-    rows.append(dict(lam=lam, n=w["n"], n_failed=w["n_failed"], sigma_c=sc, m_mle=w["m_mle"], m=w["m"], m_lo=w["m_lo"],
-                     m_hi=w["m_hi"], sigma_w=w["sigma_w"], sigma_w_lo=w["sigma_w_lo"], sigma_w_hi=w["sigma_w_hi"],
-                     sigma_p_mean=mean, sigma_p_std=float(x.std(ddof=1)) if len(x) > 1 else np.nan,
-                     sigma_p_pred=pred, ci=st["ci"]))
-t = pd.DataFrame(rows)
+t = figlib.fig7_table(df, st)
 fig, ax = plt.subplots(1, 3, figsize=(14, 4.2))
 ends = [t.lam.min(), t.lam.max()]
 colours = {ends[0]: "tab:red", ends[1]: "tab:blue"}

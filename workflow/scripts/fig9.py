@@ -17,23 +17,8 @@ import pandas as pd  # noqa: E402
 figlib.style()
 st = snakemake.params.stats
 df = pd.read_parquet(snakemake.input.data)
-pts = []
-for (series, lam, d, d0), g in df.groupby(["series", "lam", "d", "d0"]):
-    f = g[figlib.failed(g)]
-    y = f.sigma_p_over_sigma_c.to_numpy()
-    pts.append(dict(series=series, lam=lam, d=d, d0=d0, n_v=float(g.n_cells.mean()), n=len(g), n_failed=len(f),
-                    mean=float(y.mean()) if len(y) else np.nan, std=float(y.std(ddof=1)) if len(y) > 1 else np.nan,
-                    in_fit=len(f) >= 0.5 * len(g) and len(f) > 0, values=y))
-P = pd.DataFrame(pts)
-fits = []
-
-
-def fit(sel, label, k):
-    groups = [(r.n_v, r["values"]) for _, r in P[sel & P.in_fit].iterrows()]
-    res = figlib.power_law(groups, ci=st["ci"], n_boot=st["n_boot"], seed=st["seed"] + k)
-    fits.append(dict(fit=label, **res))
-    return res
-
+P = figlib.fig9_points(df, st["ci"])
+FITS = figlib.fig9_fits(P, st)
 
 fig, ax = plt.subplots(1, 2, figsize=(11, 4.3))
 styles = {"const_d": ("o", "tab:green", "constant d, varying $d_0$"), "const_d0": ("s", "tab:red", "constant $d_0$, varying d")}
@@ -45,9 +30,7 @@ for s, (mk, col, lab) in styles.items():
                        label=lab if full else None)
     for _, r in q[q.n_failed < q.n].iterrows():
         ax[0].annotate(f"{r.n_failed}/{r.n}", (r.n_v, r["mean"] if np.isfinite(r["mean"]) else 1), fontsize=7, xytext=(3, 3), textcoords="offset points")
-res = fit(P.lam == 0.8, "lam0.8_all", 0)
-fit((P.lam == 0.8) & (P.series == "const_d"), "lam0.8_const_d", 1)
-fit((P.lam == 0.8) & (P.series == "const_d0"), "lam0.8_const_d0", 2)
+res = FITS["lam0.8_all"]
 nv = np.geomspace(P.n_v.min(), P.n_v.max(), 50)
 if np.isfinite(res["b"]):
     ax[0].plot(nv, res["A"] * nv ** -res["b"], "k-", label=rf"$b$ = {res['b']:.2f} [{res['b_lo']:.2f}, {res['b_hi']:.2f}]")
@@ -62,7 +45,7 @@ for lam, mk, col in ((0.8, "o", "tab:blue"), (0.0, "D", "tab:orange")):
     if not len(q):
         continue
     ax[1].errorbar(q.n_v, q["mean"], yerr=q["std"], fmt=mk, color=col, capsize=3, label=rf"$\lambda$ = {lam:g}")
-    r = fit((P.series == "const_d") & (P.lam == lam), f"lam{lam:g}_const_d_b", 3 + int(lam * 10))
+    r = FITS[f"lam{lam:g}_const_d_b"]
     if np.isfinite(r["b"]):
         ax[1].plot(nv, r["A"] * nv ** -r["b"], "-", color=col, label=rf"$b$ = {r['b']:.2f} [{r['b_lo']:.2f}, {r['b_hi']:.2f}]")
 ax[1].set_xscale("log")
@@ -72,7 +55,7 @@ ax[1].set_title(r"(b) constant d: $\lambda$ = 0 vs 0.8", fontsize=10)
 ax[1].legend(fontsize=7)
 fig.tight_layout()
 figlib.save(fig, snakemake)
-F = pd.DataFrame(fits)
+F = pd.DataFrame([dict(fit=name, **res) for name, res in FITS.items()])
 T = P.drop(columns="values").assign(kind="point")
 T = pd.concat([T, F.assign(kind="fit", ci=st["ci"])], ignore_index=True)
 T.to_csv(snakemake.output.table, index=False)

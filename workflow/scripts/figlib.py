@@ -153,3 +153,91 @@ def mean_ci(y, ci=0.95):
 
 def outdir(path):
     os.makedirs(os.path.dirname(path), exist_ok=True)
+
+
+# ---------------------------------------------------------------- the figures' statistics
+# What each figure reports, computed once for its table and for the validation of a speed lever
+# (lever_check.py), so that a lever is judged on exactly the numbers the figure shows.
+def fig6_table(df, ci):
+    """Per mu_s: runs, failed runs, mean sigma_p/sigma_c of the failed runs with its t-interval,
+    s.d., range, the lowest censoring stress, and the limit-analysis bound where the rows have it."""
+    import pandas as pd
+
+    rows = []
+    for mu, g in df.groupby("mu_s_set"):
+        f = g[failed(g)]
+        y = f.sigma_p_over_sigma_c.to_numpy()
+        mean, lo, hi = mean_ci(y, ci)
+        row = dict(mu_s=mu, n=len(g), n_failed=len(f), fraction_failed=len(f) / len(g), mean=mean,
+                   std=float(y.std(ddof=1)) if len(y) > 1 else np.nan, ci_lo=lo, ci_hi=hi,
+                   min=float(y.min()) if len(y) else np.nan, max=float(y.max()) if len(y) else np.nan,
+                   censored_at_min=float(g[~failed(g)].sigma_p_over_sigma_c.min()) if len(f) < len(g) else np.nan)
+        if "limit_status" in g:
+            bounded = g.limit_status == "bounded"
+            row.update(limit_mean_bounded=float(g[bounded].limit_sigma_over_sigma_c.mean()) if bounded.any() else np.nan,
+                       limit_n_unbounded=int((~bounded).sum()))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def fig7_table(df, st):
+    """Per lambda: the Weibull fit (unbiased m, sigma_w and their intervals, censored runs kept), the
+    mean sigma_p of the failed runs with its s.d. and t-interval, and sigma_w Gamma(1 + 1/m)."""
+    import pandas as pd
+
+    rows = []
+    for i, (lam, g) in enumerate(df.groupby("lam")):
+        fmask = failed(g)
+        x = g[fmask].sigma_p.to_numpy()
+        c = g[~fmask].sigma_p.to_numpy()
+        w = weibull_fit(x, c, ci=st["ci"], n_boot=st["n_boot"], seed=st["seed"] + i)
+        sc = float(g.p_sigma_c.iloc[0])
+        mean, lo, hi = mean_ci(x, st["ci"])
+        pred = w["sigma_w"] * math.gamma(1 + 1 / w["m"]) if np.isfinite(w["m"]) and w["m"] > 0 else np.nan
+        rows.append(dict(lam=lam, n=w["n"], n_failed=w["n_failed"], sigma_c=sc, m_mle=w["m_mle"], m=w["m"],
+                         m_lo=w["m_lo"], m_hi=w["m_hi"], sigma_w=w["sigma_w"], sigma_w_lo=w["sigma_w_lo"],
+                         sigma_w_hi=w["sigma_w_hi"], sigma_p_mean=mean,
+                         sigma_p_std=float(x.std(ddof=1)) if len(x) > 1 else np.nan,
+                         sigma_p_ci_lo=lo, sigma_p_ci_hi=hi, sigma_p_pred=pred, ci=st["ci"]))
+    return pd.DataFrame(rows)
+
+
+# (fit name, selection, bootstrap seed offset, only when the selection has points): the power laws
+# Fig 9 draws, (a) lambda = 0.8 and (b) constant d at each lambda
+FIG9_FITS = (
+    ("lam0.8_all", lambda P: P.lam == 0.8, 0, False),
+    ("lam0.8_const_d", lambda P: (P.lam == 0.8) & (P.series == "const_d"), 1, False),
+    ("lam0.8_const_d0", lambda P: (P.lam == 0.8) & (P.series == "const_d0"), 2, False),
+    ("lam0.8_const_d_b", lambda P: (P.series == "const_d") & (P.lam == 0.8), 3 + 8, True),
+    ("lam0_const_d_b", lambda P: (P.series == "const_d") & (P.lam == 0.0), 3, True),
+)
+
+
+def fig9_points(df, ci):
+    """Per (series, lam, d, d0): mean n_v, runs, failed runs, mean sigma_p/sigma_c of the failed runs
+    with its s.d. and t-interval, whether the point enters the fits (at least half failed), and
+    the failed runs' values (column ``values``, for the fits)."""
+    import pandas as pd
+
+    pts = []
+    for (series, lam, d, d0), g in df.groupby(["series", "lam", "d", "d0"]):
+        f = g[failed(g)]
+        y = f.sigma_p_over_sigma_c.to_numpy()
+        mean, lo, hi = mean_ci(y, ci)
+        pts.append(dict(series=series, lam=lam, d=d, d0=d0, n_v=float(g.n_cells.mean()), n=len(g), n_failed=len(f),
+                        mean=mean, std=float(y.std(ddof=1)) if len(y) > 1 else np.nan, ci_lo=lo, ci_hi=hi,
+                        in_fit=len(f) >= 0.5 * len(g) and len(f) > 0, values=y))
+    return pd.DataFrame(pts)
+
+
+def fig9_fits(P, st):
+    """The power laws of :data:`FIG9_FITS` on the points that enter the fits, {name: power_law()};
+    a panel (b) fit whose selection has no point is left out."""
+    out = {}
+    for name, sel, k, needs_points in FIG9_FITS:
+        s = sel(P)
+        if needs_points and not s.any():
+            continue
+        groups = [(r.n_v, r["values"]) for _, r in P[s & P.in_fit].iterrows()]
+        out[name] = power_law(groups, ci=st["ci"], n_boot=st["n_boot"], seed=st["seed"] + k)
+    return out
