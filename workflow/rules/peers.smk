@@ -34,22 +34,43 @@ rule peer_lmgc90_compare:
     output:
         disks="results/tables/peer_lmgc90.csv",
         first="results/tables/peer_lmgc90_first_step.csv",
+        noscale="results/tables/peer_lmgc90_first_step_noscale.csv",
+        extrap="results/tables/peer_lmgc90_bcm_extrapolate1.csv",
+        stray="results/tables/peer_lmgc90_stray_cohesive.csv",
+        series=directory("results/peers/series"),
     log:
         "results/logs/peer_lmgc90_compare.log",
     threads: 1
+    params:
+        disks="--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
+              "--max-steps 150 --stray frictional --bcm-extrapolate 0",
+        first="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 --max-sweeps 3000 30000 300000 --first-step "
+              "--stray frictional --bcm-extrapolate 0",
+        noscale="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 --max-sweeps 300000 --first-step "
+                "--stray frictional --scale 1.0 --codes lmgc90",
+        variants="--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
+                 "--max-steps 150",
+        stray="--nv 100 150 200 --seeds 1 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
+              "--max-steps 150",
     shell:
         "export LMGC90_PREFIX=$(cat {input.prefix}); ("
-        "nice python {input.compare} --nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 "
-        "--max-sweeps 300000 --first-step --csv {output.first} && "
-        "nice python {input.compare} --nv 100 150 200 --seeds 1 --mu 0 0.3 1 --steps 2e-7 2e-8 "
-        "--tol 1e-6 --max-sweeps 3000 --max-steps 300 --series-dir results/peers/series "
-        "--csv {output.disks}) > {log} 2>&1"
+        "nice python {input.compare} {params.first} --csv {output.first} && "
+        "nice python {input.compare} {params.noscale} --csv {output.noscale} && "
+        "nice python {input.compare} {params.disks} --codes lmgc90 bcm bcm_default --series-dir {output.series} "
+        "--csv {output.disks} && "
+        "nice python {input.compare} {params.variants} --codes bcm --csv {output.extrap} && "
+        "nice python {input.compare} {params.stray} --stray cohesive --codes lmgc90 --csv {output.stray}"
+        ") > {log} 2>&1"
 
 
 rule peer_lmgc90_report:
     input:
         disks="results/tables/peer_lmgc90.csv",
         first="results/tables/peer_lmgc90_first_step.csv",
+        noscale="results/tables/peer_lmgc90_first_step_noscale.csv",
+        extrap="results/tables/peer_lmgc90_bcm_extrapolate1.csv",
+        stray="results/tables/peer_lmgc90_stray_cohesive.csv",
+        series="results/peers/series",
         report=f"{PEER_DIR}/report.py",
     output:
         md="results/peers/lmgc90.md",
@@ -57,5 +78,6 @@ rule peer_lmgc90_report:
     log:
         "results/logs/peer_lmgc90_report.log",
     shell:
-        "python {input.report} --disks {input.disks} --first {input.first} --series-dir results/peers/series "
+        "python {input.report} --disks {input.disks} --first {input.first} --noscale {input.noscale} "
+        "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --series-dir {input.series} "
         "--md {output.md} --fig {output.png} > {log} 2>&1"

@@ -78,7 +78,8 @@ def save(where, series, code, base):
         return
     where.mkdir(parents=True, exist_ok=True)
     name = f"{code}_nv{base['n_v']}_s{base['seed']}_mu{base['mu_s']:g}_st{base['strain_step']:g}.csv"
-    series[[c for c in ("step", "strain", "sigma_F", "sweeps", "converged", "contacts", "broken", "broken_points")
+    series[[c for c in ("step", "strain", "sigma_F", "sweeps", "converged", "contacts", "broken", "broken_points",
+                        "lost_points", "lost_noctc", "lost_slide", "lost_unmatched", "rematched_stick")
             if c in series]].to_csv(
         where / name, index=False)
 
@@ -91,13 +92,15 @@ def main(argv=None):
     ap.add_argument("--mu", type=float, nargs="+", default=[0.0, 0.3])
     ap.add_argument("--steps", type=float, nargs="+", default=[2e-7])
     ap.add_argument("--tol", type=float, default=1e-6)
-    ap.add_argument("--max-sweeps", type=int, default=3000)
+    ap.add_argument("--max-sweeps", type=int, nargs="+", default=[3000], help="sweep caps (each is a run)")
     ap.add_argument("--max-steps", type=int, default=400)
     ap.add_argument("--bvf", type=float, default=1e-6, help="bcm's break_velocity_factor")
     ap.add_argument("--scale", type=float, default=driver.SCALE)
     ap.add_argument("--first-step", action="store_true")
     ap.add_argument("--lmgc90-order", choices=("detection", "reverse"), default="detection",
                     help="LMGC90's contact loop: in detection order or reversed")
+    ap.add_argument("--lmgc90-recup-tol", type=float, default=None,
+                    help="m: LMGC90 finds last step's contacts by position (RecupRloc(tol)), not by vertex ids")
     ap.add_argument("--bcm-order", choices=("interleaved", "storage"), default="interleaved")
     ap.add_argument("--bcm-extrapolate", type=float, default=None,
                     help="bcm's warm-start extrapolation (default: bcm's own, 1; LMGC90's is 0)")
@@ -113,18 +116,23 @@ def main(argv=None):
         for seed in a.seeds:
             tess = generate(0.01, n_v=nv, lam=a.lam, seed=seed)
             for mu in a.mu:
-                for st in a.steps:
+                for st, cap in ((st, cap) for st in a.steps for cap in a.max_sweeps):
                     ms = 1 if a.first_step else a.max_steps
-                    p = params_for(mu, st, a.tol, a.max_sweeps, ms, a.bvf, a.bcm_order)
-                    base = dict(n_v=nv, lam=a.lam, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=a.max_sweeps,
+                    p = params_for(mu, st, a.tol, cap, ms, a.bvf, a.bcm_order)
+                    base = dict(n_v=nv, lam=a.lam, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=cap,
                                 first_step=a.first_step, scale=a.scale, bvf=a.bvf, stray=a.stray,
                                 bcm_extrapolate=a.bcm_extrapolate if a.bcm_extrapolate is not None else 1.0,
-                                lmgc90_order=a.lmgc90_order, bcm_order=a.bcm_order)
+                                lmgc90_order=a.lmgc90_order, bcm_order=a.bcm_order,
+                                lmgc90_recup_tol=a.lmgc90_recup_tol if a.lmgc90_recup_tol is not None else float("nan"))
                     if "lmgc90" in a.codes:
                         series, summ = driver.crush_lmgc90(tess, p, scale=a.scale, steps=ms, prefix=prefix,
-                                                            stray=a.stray, order=a.lmgc90_order)
-                        rows.append(row_of(series, summ, "lmgc90", base, a.max_sweeps))
+                                                            stray=a.stray, order=a.lmgc90_order,
+                                                            recup_tol=a.lmgc90_recup_tol)
+                        rows.append(row_of(series, summ, "lmgc90", base, cap))
                         lost = summ["lost_step1"]
+                        if "lost_unmatched" in series:  # points lost by the contact's re-identification
+                            rows[-1].update(lost_unmatched=int(series.lost_unmatched.sum()),
+                                            lost_total=int(series.lost_points.sum()))
                         rows[-1].update(lost1_tension=lost.get("noctc", 0),
                                         lost1_shear=lost.get("slifw", 0) + lost.get("slibw", 0),
                                         bond_points=summ["bond_points_step1"])
@@ -135,13 +143,13 @@ def main(argv=None):
                         res = bcm_crush(tess, p, a.bcm_extrapolate)
                         res.summary["wall_time"] = time.perf_counter() - t0
                         s = res.series.copy()
-                        rows.append(row_of(s, res.summary, "bcm", base, a.max_sweeps))
+                        rows.append(row_of(s, res.summary, "bcm", base, cap))
                         b1 = res.bonds[res.bonds.break_step == 0]
                         rows[-1].update(lost1_tension=int((b1.break_mode == "tension").sum()),
                                         lost1_shear=int((b1.break_mode == "shear").sum()), bond_points=len(res.bonds))
                         save(a.series_dir, s, "bcm", base)
                         print(rows[-1], flush=True)
-                    if "bcm_default" in a.codes and st == a.steps[0]:
+                    if "bcm_default" in a.codes and st == a.steps[0] and cap == a.max_sweeps[0]:
                         # bcm at its converged default (spring loading, side-plastic, NNCG, tol 1e-7):
                         # the time to a converged σp, for the speed table
                         q = CrushParams(sigma_c=1e7, mu_s=mu)

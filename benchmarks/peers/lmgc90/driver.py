@@ -206,7 +206,7 @@ def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | 
                 solver=solver_spec(params), scale=float(scale), record_contacts=list(record_contacts),
                 stop=dict(platen_bottom=n, platen_top=n + 1, cells=n, d=float(d),
                           stop_fraction=float(params.stop_fraction), fracture_fraction=float(params.fracture_fraction),
-                          max_strain_steps=max_strain_steps))
+                          max_strain_steps=max_strain_steps, velocity_scale=float(k["driver_velocity"])))
     return spec, k
 
 
@@ -235,6 +235,14 @@ def lmgc90_series(res: dict, params: CrushParams, k: dict) -> pd.DataFrame:
         df["solve_cpu"] = np.asarray(s["solve_cpu"])
         df["sweep_cpu"] = np.asarray(s["sweep_cpu"])
     df["broken_now"] = np.diff(np.concatenate([[0], df.broken.to_numpy()]))
+    if "lost_now" in s:  # points that lost cohesion in the step: by end-of-step status, and those at rest
+        df["lost_points"] = [sum(d.values()) for d in s["lost_now"]]
+        df["lost_noctc"] = [d.get("noctc", 0) for d in s["lost_now"]]
+        df["lost_slide"] = [d.get("slifw", 0) + d.get("slibw", 0) for d in s["lost_now"]]
+        df["lost_at_rest"] = np.asarray(s["lost_still"])
+        df["lost_unmatched"] = [d.get("not detected", 0) for d in s["lost_now"]]
+        # of the contacts that replace them: how many stick (a matched Mstck point that sticks keeps it)
+        df["rematched_stick"] = [d.get("stick", 0) for d in s["new_in_lost_pairs"]]
     if "platen_top_y" in s:  # the top platen's node (its centroid, th/2 above its face)
         y0 = res["platen_top_y0"]
         df["strain_platen"] = (y0 - np.asarray(s["platen_top_y"])) / d
@@ -269,7 +277,8 @@ def stray_pairs(tess, params: CrushParams, *, scale: float = SCALE, prefix=None)
 
 
 def crush_lmgc90(tess, params: CrushParams, out: Path | None = None, *, scale: float = SCALE, steps=None,
-                 prefix=None, work=None, stray: str = "cohesive", order: str = "detection") -> tuple[pd.DataFrame, dict]:
+                 prefix=None, work=None, stray: str = "cohesive", order: str = "detection",
+                 recup_tol: float | None = None) -> tuple[pd.DataFrame, dict]:
     """Crush ``tess`` in LMGC90. ``stray``: 'cohesive' (LMGC90 as it is: every contact of step 1
     cohesive) or 'frictional' (the stray contacts of step 1 made IQS_CLB: bcm's bonds only)."""
     if stray not in ("cohesive", "frictional"):
@@ -279,6 +288,10 @@ def crush_lmgc90(tess, params: CrushParams, out: Path | None = None, *, scale: f
         raise InputError(f"order must be 'detection' or 'reverse', got {order!r}")
     spec, k = crush_spec(tess, params, scale=scale, steps=steps, frictional_pairs=fr)
     spec["solver"]["order"] = order
+    if recup_tol is not None:
+        if not (isinstance(recup_tol, float) and 0 < recup_tol < 0.01 * k["d0"]):
+            raise InputError(f"recup_tol must be a number in (0, 0.01 d0) m, got {recup_tol!r}")
+        spec["solver"]["recup_tol"] = recup_tol
     res = run_spec(spec, work=work, prefix=prefix)
     series = lmgc90_series(res, params, k)
     summary = summarize(series, params, res["wall"], "lmgc90")
@@ -286,7 +299,7 @@ def crush_lmgc90(tess, params: CrushParams, out: Path | None = None, *, scale: f
     pairs1 = {tuple(p) for p in res["pairs_step1"]}
     summary.update(cell_contacts_step1=int(res["cohesive_step1"]), bond_points_step1=int(res["cohesive_law_step1"]), bonded_pairs_step1=len(pairs1),
                    stray_pairs_step1=len(pairs1 - sides), sides_not_detected=len(sides - pairs1))
-    summary.update(lost_step1=res.get("lost_step1", {}))
+    summary.update(lost_step1=res.get("lost_step1", {}), recup_tol=recup_tol, order=order)
     summary.update(stray=stray, frictional_pairs=[list(p) for p in fr])
     summary.update(scale=scale, n_cells=tess.n_cells, tessellation=dict(tess.params), unmatched=UNMATCHED,
                    derived={kk: float(v) for kk, v in k.items()})

@@ -14,7 +14,8 @@ SI values only:
 * ``laws``: ``{name: {"law": "IQS_MOHR_DS_CLB" | "IQS_CLB", params...}}``;
 * ``see``: list of ``{"cd": color, "an": color, "law": name, "alert": m}`` (PLPLx);
 * ``dt``, ``theta``, ``steps``; ``solver``: ``{"type", "norm", "tol", "relax",
-  "check_every", "max_sweeps", "order" (optional: "detection", the default, or "reverse")}``;
+  "check_every", "max_sweeps", "order" (optional: "detection", the default, or "reverse"),
+  "recup_tol" (optional, m: match last step's contacts by position, RecupRloc(tol))}``;
 * ``scale``: each polygon is scaled by this factor about its centroid before it is written
   (1 + 1e-6 in the crush: the input-precision fix, docs/peers.md);
 * ``stop`` (optional): ``{"platen_top": i, "platen_bottom": j, "cells": n, "d": m,
@@ -110,6 +111,12 @@ def contacts(chipy):
     return bods, idata[:, 11].astype(int), allv, idata[:, 10].astype(int)
 
 
+def idata_keys(chipy):
+    """A key per PLPLx contact that persists from step to step: bodies, contactors, sides/vertices."""
+    idata = np.asarray(chipy.inter_handler_2D_getAllIdata(chipy.PLPLx_ID))
+    return idata[:, [2, 3, 6, 7, 8, 9]].astype(int).tolist()
+
+
 def components(n_cells, pairs):
     parent = list(range(n_cells))
 
@@ -158,6 +165,9 @@ def run(spec, work):
     series["coor"] = []
     series["vel"] = []
     bonded0, cohesive0, pairs1, cohesive_law0, lost1 = None, 0, [], 0, {}
+    prev_coh = None  # keys of the points cohesive at the end of the last step
+    coh_law = 1 + list(spec["laws"]).index("cohes") if "cohes" in spec["laws"] else -1
+    vscale = float(stop.get("velocity_scale", 0.0)) if stop else 0.0
     y0 = float(chipy.RBDY2_GetBodyVector("Coor_", stop["platen_top"] + 1)[1]) if stop else float("nan")
     peak, split_seen = -np.inf, False
     for step in range(1, int(spec["steps"]) + 1):
@@ -166,7 +176,8 @@ def run(spec, work):
         chipy.ComputeBulk()
         chipy.ComputeFreeVelocity()
         chipy.SelectProxTactors()
-        chipy.RecupRloc()
+        rt = sv.get("recup_tol")  # None: by vertex and segment ids (recup_rloc_PLPLx); else by position
+        chipy.RecupRloc() if rt is None else chipy.RecupRloc(float(rt))
         t0, c0 = time.perf_counter(), time.process_time()
         chipy.nlgs_SetCheckType(norm, tol, relax)
         chipy.nlgs_ExPrep(stype)
@@ -197,11 +208,36 @@ def run(spec, work):
         cells = stop["cells"] if stop else nb
         cc = (bods[:, 0] < cells) & (bods[:, 1] < cells)
         pairs = {tuple(sorted(p)) for p in bods[coh & cc].tolist()}
+        # points that lose their cohesion in this step, by the status of the end-of-step solve, and
+        # how many of them end the step still (|v_t|, |v_n| below 1e-6 x the platen speed)
+        keys = [tuple(r) for r in idata_keys(chipy)] if len(st) else []
+        now = {k for k, c in zip(keys, coh) if c}
+        was = prev_coh if prev_coh is not None else {k for k, c, l in zip(keys, cc, lawnb) if c and l == coh_law}
+        lost_now, lost_still = {}, 0
+        idx = {k: i for i, k in enumerate(keys)}
+        for k in was - now:
+            i = idx.get(k)
+            name = codes.get(int(st[i]), str(st[i])) if i is not None else "not detected"
+            lost_now[name] = lost_now.get(name, 0) + 1
+            if i is not None and abs(allv[i, 8]) < 1e-6 * vscale and abs(allv[i, 9]) < 1e-6 * vscale:
+                lost_still += 1
+        # the contacts of this step, new under the key, between two cells that had a cohesive point
+        # of the last step under a key now gone: LMGC90 found the contact again under other vertex
+        # or segment ids, and restarted it without cohesion (mod_PLPLx.f90, recup_rloc_PLPLx)
+        gone = {tuple(sorted((w[0], w[1]))) for w in was - now if w not in idx}
+        new_status = {}
+        for k, i in idx.items():
+            if prev_coh is not None and k not in was and tuple(sorted((k[0], k[1]))) in gone:
+                nm = codes.get(int(st[i]), str(st[i]))
+                new_status[nm] = new_status.get(nm, 0) + 1
+        series.setdefault("new_in_lost_pairs", []).append(new_status)
+        prev_coh = now
+        series.setdefault("lost_now", []).append(lost_now)
+        series.setdefault("lost_still", []).append(lost_still)
         if bonded0 is None:  # every contact of step 1 was given cohesion (prep_nlgs, Nstep == 1)
             pairs1 = sorted({tuple(sorted(p)) for p in bods[cc].tolist()})
             bonded0 = len(pairs1)
             cohesive0 = int(cc.sum())
-            coh_law = 1 + list(spec["laws"]).index("cohes") if "cohes" in spec["laws"] else -1
             cohesive_law0 = int((cc & (lawnb == coh_law)).sum())
             # how the step-1 bond points lost their cohesion: the status of the end-of-step solve
             lost = st[cc & (lawnb == coh_law) & ~coh]

@@ -70,10 +70,12 @@ def speed_table(df: pd.DataFrame) -> str:
 
 
 def first_table(df: pd.DataFrame) -> str:
-    lines = ["| μs | sweep cap | code | σ_F/σc of step 1 | sweeps | converged |", "|---|---|---|---|---|---|"]
-    for _, r in df.sort_values(["mu_s", "max_sweeps", "code"]).iterrows():
-        lines.append(f"| {r.mu_s:g} | {r.max_sweeps} | {r.code} | {r.sigma_p_over_sigma_c:.4f} | {r.peak_sweeps} | "
-                     f"{not r.peak_capped} |")
+    lines = ["| μs | sweep cap | code | cells scaled by | σ_F/σc of step 1 | sweeps | converged |",
+             "|---|---|---|---|---|---|---|"]
+    for _, r in df.sort_values(["mu_s", "max_sweeps", "code", "scale"]).iterrows():
+        sc = f"{r.scale:.6f}" if r.code == "lmgc90" else "1 (exact)"
+        lines.append(f"| {r.mu_s:g} | {r.max_sweeps} | {r.code} | {sc} | {r.sigma_p_over_sigma_c:.4f} | "
+                     f"{r.peak_sweeps} | {not r.peak_capped} |")
     return "\n".join(lines)
 
 
@@ -110,13 +112,40 @@ def main(argv=None):
     ap.add_argument("--series-dir", type=Path, required=True)
     ap.add_argument("--md", type=Path, required=True)
     ap.add_argument("--fig", type=Path, required=True)
+    ap.add_argument("--noscale", type=Path, default=None, help="LMGC90's first step without the 1 + 1e-6 scale")
+    ap.add_argument("--order", type=Path, default=None, help="both codes with their other contact order")
+    ap.add_argument("--recup", type=Path, default=None, help="LMGC90 finding last step's contacts by position")
     ap.add_argument("--bcm-extrapolate1", type=Path, default=None, help="bcm with its own warm start (extrapolate 1)")
     ap.add_argument("--stray-cohesive", type=Path, default=None, help="LMGC90 with its stray contacts cohesive")
     a = ap.parse_args(argv)
     disks = pd.read_csv(a.disks)
     first = pd.read_csv(a.first)
+    if a.noscale is not None and a.noscale.exists():
+        first = pd.concat([first, pd.read_csv(a.noscale)], ignore_index=True)
     stem = overlay(a.series_dir, a.fig, disks)
     extra = ""
+    if a.recup is not None and a.recup.exists():
+        rc = pd.read_csv(a.recup)
+        j = joined(disks[disks.code == "bcm"], rc[rc.code == "lmgc90"], "_b", "_l")
+        lines = ["| μs | platen step (d) | disks | LMGC90 by position / by ids: median [range] | "
+                 "bcm / LMGC90 by position: median [range] | peak step LMGC90 by position; bcm |", "|---|---|---|---|---|---|"]
+        m = joined(disks[disks.code == "lmgc90"], rc[rc.code == "lmgc90"], "_m", "_v")
+        for (mu, st), g in j.groupby(level=["mu_s", "strain_step"]):
+            gm = m.xs((mu, st), level=["mu_s", "strain_step"])
+            r1 = gm.sigma_p_over_sigma_c_v / gm.sigma_p_over_sigma_c_m
+            r2 = g.sigma_p_over_sigma_c_b / g.sigma_p_over_sigma_c_l
+            lines.append(f"| {mu:g} | {st:g} | {len(g)} | {r1.median():.3f} [{r1.min():.3f}, {r1.max():.3f}] | "
+                         f"{r2.median():.3f} [{r2.min():.3f}, {r2.max():.3f}] | "
+                         f"{', '.join(str(x) for x in g.peak_step_l)}; {', '.join(str(x) for x in g.peak_step_b)} |")
+        extra += ("\n\n## LMGC90 finding last step's contacts by position (RecupRloc(1e-8 m))\n\n"
+                  "By default LMGC90 finds a contact of the last step by its candidate vertex and antagonist "
+                  "segment ids (mod_PLPLx.f90, recup_rloc_PLPLx); a bonded side whose contact comes back under "
+                  "other ids restarts as a new contact, without cohesion.\n\n" + "\n".join(lines))
+    if a.order is not None and a.order.exists():
+        od = pd.read_csv(a.order)
+        extra += ("\n\n## The other contact order (LMGC90 reversed, bcm in storage order)\n\n"
+                  + variant_table(disks, od, "lmgc90", "LMGC90 reversed") + "\n\n"
+                  + variant_table(disks, od, "bcm", "bcm storage order"))
     if a.bcm_extrapolate1 is not None and a.bcm_extrapolate1.exists():
         extra += ("\n\n## bcm with its own warm start (extrapolate 1)\n\n"
                   + variant_table(disks, pd.read_csv(a.bcm_extrapolate1), "bcm", "bcm, extrapolate 1"))
