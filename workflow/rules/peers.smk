@@ -37,6 +37,8 @@ rule peer_lmgc90_compare:
         noscale="results/tables/peer_lmgc90_first_step_noscale.csv",
         extrap="results/tables/peer_lmgc90_bcm_extrapolate1.csv",
         stray="results/tables/peer_lmgc90_stray_cohesive.csv",
+        order="results/tables/peer_lmgc90_order.csv",
+        recup="results/tables/peer_lmgc90_recup_position.csv",
         series=directory("results/peers/series"),
     log:
         "results/logs/peer_lmgc90_compare.log",
@@ -52,6 +54,10 @@ rule peer_lmgc90_compare:
                  "--max-steps 150",
         stray="--nv 100 150 200 --seeds 1 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
               "--max-steps 150",
+        order="--nv 100 --seeds 1 2 --mu 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 --max-steps 150 "
+              "--stray frictional --bcm-extrapolate 0 --lmgc90-order reverse --bcm-order storage",
+        recup="--nv 100 150 200 --seeds 1 2 --mu 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
+              "--max-steps 150 --stray frictional --lmgc90-recup-tol 1e-8 --codes lmgc90",
     shell:
         "export LMGC90_PREFIX=$(cat {input.prefix}); ("
         "nice python {input.compare} {params.first} --csv {output.first} && "
@@ -59,7 +65,9 @@ rule peer_lmgc90_compare:
         "nice python {input.compare} {params.disks} --codes lmgc90 bcm bcm_default --series-dir {output.series} "
         "--csv {output.disks} && "
         "nice python {input.compare} {params.variants} --codes bcm --csv {output.extrap} && "
-        "nice python {input.compare} {params.stray} --stray cohesive --codes lmgc90 --csv {output.stray}"
+        "nice python {input.compare} {params.stray} --stray cohesive --codes lmgc90 --csv {output.stray} && "
+        "nice python {input.compare} {params.order} --csv {output.order} && "
+        "nice python {input.compare} {params.recup} --csv {output.recup}"
         ") > {log} 2>&1"
 
 
@@ -70,6 +78,8 @@ rule peer_lmgc90_report:
         noscale="results/tables/peer_lmgc90_first_step_noscale.csv",
         extrap="results/tables/peer_lmgc90_bcm_extrapolate1.csv",
         stray="results/tables/peer_lmgc90_stray_cohesive.csv",
+        order="results/tables/peer_lmgc90_order.csv",
+        recup="results/tables/peer_lmgc90_recup_position.csv",
         series="results/peers/series",
         report=f"{PEER_DIR}/report.py",
     output:
@@ -79,5 +89,6 @@ rule peer_lmgc90_report:
         "results/logs/peer_lmgc90_report.log",
     shell:
         "python {input.report} --disks {input.disks} --first {input.first} --noscale {input.noscale} "
-        "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --series-dir {input.series} "
+        "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --order {input.order} "
+        "--recup {input.recup} --series-dir {input.series} "
         "--md {output.md} --fig {output.png} > {log} 2>&1"
