@@ -12,7 +12,7 @@
 # jobstep executor (snakemake-executor-plugin-slurm-jobstep) drops the SLURM_* variables (SLURM_CONF
 # too) before its `srun`, which must then find the configuration there. The
 # script refuses to overwrite a slurm.conf it did not write; the stop script removes both files. One node (this machine, its CPUs and memory as
-# `slurmd -C` reports them), one partition `debug`, proctrack/linuxproc and task/none (no cgroups
+# `slurmd -C` reports them), one partition `debug`, proctrack/pgid and task/none (no cgroups
 # needed), accounting through slurmdbd on a private MariaDB instance, and one account `bcm` for the
 # user running the script. Runs as root. Ends when `sinfo` shows the node idle.
 #
@@ -55,10 +55,11 @@ if [ ${#need[@]} -gt 0 ]; then
             break
         fi
         [ "$attempt" = 6 ] && { [ -n "$rc_policy_added" ] && rm -f /usr/sbin/policy-rc.d; tail -20 /tmp/bcm-slurm-apt.log >&2; die "apt-get install failed"; }
-        if ! grep -q "Could not get lock\|apt-get update" /tmp/bcm-slurm-apt.log; then
-            apt-get update -q > /dev/null 2>&1 || true
+        if grep -q "Could not get lock" /tmp/bcm-slurm-apt.log; then
+            sleep 10                                    # another apt runs: wait for it
+        else
+            apt-get update -q > /dev/null 2>&1 || true  # e.g. no package lists yet
         fi
-        sleep 10
     done
     [ -n "$rc_policy_added" ] && rm -f /usr/sbin/policy-rc.d
     log "installed in $((SECONDS - t0)) s"
@@ -104,8 +105,11 @@ SlurmctldPidFile=$STATE/slurmctld.pid
 SlurmdPidFile=$STATE/slurmd.pid
 SlurmctldLogFile=$STATE/log/slurmctld.log
 SlurmdLogFile=$STATE/log/slurmd.log
-# no cgroups: a process tracker and a task plugin that need none
-ProctrackType=proctrack/linuxproc
+# no cgroups: a process tracker and a task plugin that need none. proctrack/pgid, not linuxproc: when a
+# job is killed (time limit, scancel), its batch shell dies first and the Snakemake it ran is
+# reparented to init, out of linuxproc's process tree, where it then hangs on; pgid signals the
+# job's whole process group, so the SIGKILL after KillWait reaches it
+ProctrackType=proctrack/pgid
 TaskPlugin=task/none
 JobAcctGatherType=jobacct_gather/linux
 JobAcctGatherFrequency=30

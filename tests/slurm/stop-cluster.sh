@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Stop the single-node cluster of tests/slurm/start-cluster.sh: cancel its jobs, then stop each
 # daemon it started, by the PID it recorded (SIGTERM, SIGKILL after 20 s), newest first, and check
-# that none of them and no job step (slurmstepd) is left. Exits non-zero if something stays.
+# that none of them and no process of a job is left. Exits non-zero if one was.
 set -uo pipefail
 
 STATE=${BCM_SLURM_DIR:-/tmp/bcm-slurm}
@@ -18,12 +18,17 @@ MARK="# Single-node test cluster written by tests/slurm/start-cluster.sh"
 
 alive() { [ -e "/proc/$1" ] && ! grep -q '^State:.*Z' "/proc/$1/status" 2>/dev/null; }
 
-# the job steps of this node: slurmstepd processes, whose working directory is this cluster's spool
+# what the node's jobs left running: slurmstepd processes working in this cluster's spool directory,
+# and any process of a job of this cluster (SLURM_JOB_ID and SLURM_CLUSTER_NAME=bcm in its environment)
 steps() {
-    local p
+    local p env
     for p in /proc/[0-9]*; do
-        [ "$(cat "$p/comm" 2>/dev/null)" = slurmstepd ] || continue
-        [[ "$(readlink "$p/cwd" 2>/dev/null)" == "$STATE/spool"* ]] && echo "${p#/proc/}"
+        if [ "$(cat "$p/comm" 2>/dev/null)" = slurmstepd ]; then
+            [[ "$(readlink "$p/cwd" 2>/dev/null)" == "$STATE/spool"* ]] && echo "${p#/proc/}"
+            continue
+        fi
+        env=$( { tr '\0' '\n' < "$p/environ"; } 2>/dev/null) || continue
+        grep -qx "SLURM_CLUSTER_NAME=bcm" <<<"$env" && grep -q "^SLURM_JOB_ID=" <<<"$env" && echo "${p#/proc/}"
     done
     return 0
 }
@@ -64,20 +69,21 @@ tac "$PIDS" | while read -r name pid; do
     alive "$pid" && { log "$name ($pid) still runs"; exit 1; }
     log "stopped $name ($pid)"
 done || status=1
-
-left=$(steps)
-if [ -n "$left" ]; then
-    log "job steps left: $left; killing them"
-    # shellcheck disable=SC2086
-    kill -KILL $left 2>/dev/null
-    sleep 0.5
-    left=$(steps)
-    [ -n "$left" ] && { log "job steps still running: $left"; status=1; }
-fi
-if [ "$status" = 0 ]; then
+if [ "$status" = 0 ]; then  # every daemon stopped: the cluster is gone
     mv "$PIDS" "$PIDS.stopped"
     for f in /etc/slurm/slurm.conf /etc/slurm/slurmdbd.conf; do
         [ -e "$f" ] && head -1 "$f" | grep -qxF "$MARK" && rm -f "$f"
     done
+fi
+
+left=$(steps)
+if [ -n "$left" ]; then
+    log "processes of jobs left running: $left; killing them (a job's processes escaped its end)"
+    status=1
+    # shellcheck disable=SC2086
+    kill -KILL $left 2>/dev/null
+    sleep 0.5
+    left=$(steps)
+    [ -n "$left" ] && { log "processes of jobs still running: $left"; status=1; }
 fi
 exit $status
