@@ -39,6 +39,7 @@ rule peer_lmgc90_compare:
         stray="results/tables/peer_lmgc90_stray_cohesive.csv",
         order="results/tables/peer_lmgc90_order.csv",
         recup="results/tables/peer_lmgc90_recup_position.csv",
+        noscale_crush="results/tables/peer_lmgc90_noscale_crush.csv",
         series=directory("results/peers/series"),
     log:
         "results/logs/peer_lmgc90_compare.log",
@@ -58,6 +59,8 @@ rule peer_lmgc90_compare:
               "--stray frictional --bcm-extrapolate 0 --lmgc90-order reverse --bcm-order storage",
         recup="--nv 100 150 200 --seeds 1 2 --mu 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
               "--max-steps 150 --stray frictional --lmgc90-recup-tol 1e-8 --codes lmgc90",
+        noscale_crush="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 2e-7 --tol 1e-6 --max-sweeps 3000 --max-steps 150 "
+                      "--stray frictional --scale 1.0 --codes lmgc90",
     shell:
         "export LMGC90_PREFIX=$(cat {input.prefix}); ("
         "nice python {input.compare} {params.first} --csv {output.first} && "
@@ -67,8 +70,22 @@ rule peer_lmgc90_compare:
         "nice python {input.compare} {params.variants} --codes bcm --csv {output.extrap} && "
         "nice python {input.compare} {params.stray} --stray cohesive --codes lmgc90 --csv {output.stray} && "
         "nice python {input.compare} {params.order} --csv {output.order} && "
-        "nice python {input.compare} {params.recup} --csv {output.recup}"
+        "nice python {input.compare} {params.recup} --csv {output.recup} && "
+        "nice python {input.compare} {params.noscale_crush} --csv {output.noscale_crush}"
         ") > {log} 2>&1"
+
+
+rule peer_lmgc90_rungs:
+    input:
+        prefix="results/peers/lmgc90_prefix.txt",
+        rungs=f"{PEER_DIR}/rungs.py",
+        script=f"{PEER_DIR}/bisect_rungs.py",
+    output:
+        "results/tables/peer_lmgc90_rungs.csv",
+    log:
+        "results/logs/peer_lmgc90_rungs.log",
+    shell:
+        "export LMGC90_PREFIX=$(cat {input.prefix}); nice python {input.script} --csv {output} > {log} 2>&1"
 
 
 rule peer_lmgc90_report:
@@ -81,6 +98,7 @@ rule peer_lmgc90_report:
         order="results/tables/peer_lmgc90_order.csv",
         recup="results/tables/peer_lmgc90_recup_position.csv",
         series="results/peers/series",
+        rungs="results/tables/peer_lmgc90_rungs.csv",
         report=f"{PEER_DIR}/report.py",
     output:
         md="results/peers/lmgc90.md",
@@ -90,5 +108,5 @@ rule peer_lmgc90_report:
     shell:
         "python {input.report} --disks {input.disks} --first {input.first} --noscale {input.noscale} "
         "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --order {input.order} "
-        "--recup {input.recup} --series-dir {input.series} "
+        "--recup {input.recup} --rungs {input.rungs} --series-dir {input.series} "
         "--md {output.md} --fig {output.png} > {log} 2>&1"

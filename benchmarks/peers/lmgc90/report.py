@@ -105,6 +105,30 @@ def overlay(series_dir: Path, fig: Path, df: pd.DataFrame):
     return stem
 
 
+def provenance() -> str:
+    import datetime
+    import os
+    import subprocess
+
+    def git(*args):
+        try:
+            return subprocess.run(["git", *args], capture_output=True, text=True, check=True).stdout.strip()
+        except Exception:
+            return "unknown"
+
+    prefix = os.environ.get("LMGC90_PREFIX", "(the cache of ensure_lmgc90.sh)")
+    return f"""
+
+## Provenance
+
+Written {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC} from the tables above; bcm at
+commit {git("rev-parse", "--short", "HEAD")}; LMGC90 3.0.0 built by
+benchmarks/peers/lmgc90/ensure_lmgc90.sh into {prefix} (the directory name carries the first
+12 hex digits of the source archive's sha256); {os.cpu_count()} cores. The commands are those of
+workflow/rules/peers.smk (`snakemake -c2 peers`) and of docs/peers.md.
+"""
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--disks", type=Path, required=True)
@@ -114,6 +138,7 @@ def main(argv=None):
     ap.add_argument("--fig", type=Path, required=True)
     ap.add_argument("--noscale", type=Path, default=None, help="LMGC90's first step without the 1 + 1e-6 scale")
     ap.add_argument("--order", type=Path, default=None, help="both codes with their other contact order")
+    ap.add_argument("--rungs", type=Path, default=None, help="bisect_rungs.py's table")
     ap.add_argument("--recup", type=Path, default=None, help="LMGC90 finding last step's contacts by position")
     ap.add_argument("--bcm-extrapolate1", type=Path, default=None, help="bcm with its own warm start (extrapolate 1)")
     ap.add_argument("--stray-cohesive", type=Path, default=None, help="LMGC90 with its stray contacts cohesive")
@@ -152,6 +177,13 @@ def main(argv=None):
     if a.stray_cohesive is not None and a.stray_cohesive.exists():
         extra += ("\n\n## LMGC90 with its stray contacts of step 1 cohesive (LMGC90 as it is)\n\n"
                   + variant_table(disks, pd.read_csv(a.stray_cohesive), "lmgc90", "LMGC90, stray cohesive"))
+    rung_text = ""
+    if a.rungs is not None and a.rungs.exists():
+        rg = pd.read_csv(a.rungs)
+        lines = ["| rung | analytic break load F* (N/m) | code | holds at F/F* | breaks at F/F* |", "|---|---|---|---|---|"]
+        for _, r in rg.iterrows():
+            lines.append(f"| {r.rung} | {r.break_load:.4g} | {r.code} | {r.holds:.5f} | {r.breaks:.5f} |")
+        rung_text = "\n\n## The two-cell rungs (bisect_rungs.py)\n\n" + "\n".join(lines)
     text = f"""# LMGC90 beside bcm
 
 The same disks, cells, contact points, masses and platen speed in both codes (benchmarks/peers/lmgc90;
@@ -160,6 +192,8 @@ sweep cap and check interval, a break velocity of 1e-6 × the platen speed (LMGC
 threshold) and LMGC90's warm start (no extrapolation); LMGC90 runs with each cell scaled by
 1 + 1e-6 about its centroid and its stray step-1 contacts frictional. Velocity loading; σp is
 the largest σ_F up to the fracture step (two fragments of at least 10 % of the cells).
+
+{rung_text.strip()}
 
 ## The first step of an n_v = 100 disk
 
@@ -185,7 +219,7 @@ velocity-driven rows. The cores were shared with another run, which inflates wal
 CPU times are the comparable ones. Overlay: {a.fig.name} ({stem}).
 """
     a.md.parent.mkdir(parents=True, exist_ok=True)
-    a.md.write_text(text)
+    a.md.write_text(text + provenance())
 
 
 if __name__ == "__main__":
