@@ -34,6 +34,7 @@ rule peer_lmgc90_compare:
     output:
         disks="results/tables/peer_lmgc90.csv",
         first="results/tables/peer_lmgc90_first_step.csv",
+        first_mu03="results/tables/peer_lmgc90_first_step_mu0.3.csv",
         noscale="results/tables/peer_lmgc90_first_step_noscale.csv",
         extrap="results/tables/peer_lmgc90_bcm_extrapolate1.csv",
         stray="results/tables/peer_lmgc90_stray_cohesive.csv",
@@ -49,6 +50,8 @@ rule peer_lmgc90_compare:
               "--max-steps 150 --stray frictional --bcm-extrapolate 0",
         first="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 --max-sweeps 3000 30000 300000 --first-step "
               "--stray frictional --bcm-extrapolate 0",
+        first_mu03="--nv 100 --seeds 1 --mu 0.3 --steps 2e-8 --tol 1e-7 --max-sweeps 3000000 --first-step "
+                   "--stray frictional --bcm-extrapolate 0",
         noscale="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 --max-sweeps 300000 --first-step "
                 "--stray frictional --scale 1.0 --codes lmgc90",
         variants="--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
@@ -64,6 +67,7 @@ rule peer_lmgc90_compare:
     shell:
         "export LMGC90_PREFIX=$(cat {input.prefix}); ("
         "nice python {input.compare} {params.first} --csv {output.first} && "
+        "nice python {input.compare} {params.first_mu03} --csv {output.first_mu03} && "
         "nice python {input.compare} {params.noscale} --csv {output.noscale} && "
         "nice python {input.compare} {params.disks} --codes lmgc90 bcm bcm_default --series-dir {output.series} "
         "--csv {output.disks} && "
@@ -92,6 +96,7 @@ rule peer_lmgc90_report:
     input:
         disks="results/tables/peer_lmgc90.csv",
         first="results/tables/peer_lmgc90_first_step.csv",
+        first_mu03="results/tables/peer_lmgc90_first_step_mu0.3.csv",
         noscale="results/tables/peer_lmgc90_first_step_noscale.csv",
         extrap="results/tables/peer_lmgc90_bcm_extrapolate1.csv",
         stray="results/tables/peer_lmgc90_stray_cohesive.csv",
@@ -102,11 +107,11 @@ rule peer_lmgc90_report:
         report=f"{PEER_DIR}/report.py",
     output:
         md="results/peers/lmgc90.md",
-        png="results/figures/peer_lmgc90_overlay.png",
+        png="results/peers/lmgc90_overlay.png",
     log:
         "results/logs/peer_lmgc90_report.log",
     shell:
-        "python {input.report} --disks {input.disks} --first {input.first} --noscale {input.noscale} "
+        "python {input.report} --disks {input.disks} --first {input.first} {input.first_mu03} --noscale {input.noscale} "
         "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --order {input.order} "
         "--recup {input.recup} --rungs {input.rungs} --series-dir {input.series} "
         "--md {output.md} --fig {output.png} > {log} 2>&1"

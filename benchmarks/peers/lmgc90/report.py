@@ -2,7 +2,7 @@
 
     python benchmarks/peers/lmgc90/report.py --disks results/tables/peer_lmgc90.csv \
         --first results/tables/peer_lmgc90_first_step.csv --series-dir results/peers/series \
-        --md results/peers/lmgc90.md --fig results/figures/peer_lmgc90_overlay.png
+        --md results/peers/lmgc90.md --fig results/peers/lmgc90_overlay.png
 """
 
 from __future__ import annotations
@@ -70,11 +70,11 @@ def speed_table(df: pd.DataFrame) -> str:
 
 
 def first_table(df: pd.DataFrame) -> str:
-    lines = ["| μs | sweep cap | code | cells scaled by | σ_F/σc of step 1 | sweeps | converged |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| μs | tol | sweep cap | code | cells scaled by | σ_F/σc of step 1 | sweeps | converged |",
+             "|---|---|---|---|---|---|---|---|"]
     for _, r in df.sort_values(["mu_s", "max_sweeps", "code", "scale"]).iterrows():
         sc = f"{r.scale:.6f}" if r.code == "lmgc90" else "1 (exact)"
-        lines.append(f"| {r.mu_s:g} | {r.max_sweeps} | {r.code} | {sc} | {r.sigma_p_over_sigma_c:.4f} | "
+        lines.append(f"| {r.mu_s:g} | {r.tol:g} | {r.max_sweeps} | {r.code} | {sc} | {r.sigma_p_over_sigma_c:.4f} | "
                      f"{r.peak_sweeps} | {not r.peak_capped} |")
     return "\n".join(lines)
 
@@ -132,7 +132,7 @@ workflow/rules/peers.smk (`snakemake -c2 peers`) and of docs/peers.md.
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--disks", type=Path, required=True)
-    ap.add_argument("--first", type=Path, required=True)
+    ap.add_argument("--first", type=Path, nargs="+", required=True)
     ap.add_argument("--series-dir", type=Path, required=True)
     ap.add_argument("--md", type=Path, required=True)
     ap.add_argument("--fig", type=Path, required=True)
@@ -144,7 +144,7 @@ def main(argv=None):
     ap.add_argument("--stray-cohesive", type=Path, default=None, help="LMGC90 with its stray contacts cohesive")
     a = ap.parse_args(argv)
     disks = pd.read_csv(a.disks)
-    first = pd.read_csv(a.first)
+    first = pd.concat([pd.read_csv(f) for f in a.first], ignore_index=True)
     if a.noscale is not None and a.noscale.exists():
         first = pd.concat([first, pd.read_csv(a.noscale)], ignore_index=True)
     stem = overlay(a.series_dir, a.fig, disks)
