@@ -329,13 +329,17 @@ def main(argv=None):
     ap.add_argument("--max-sweeps", type=int, default=3000)
     ap.add_argument("--steps", type=int, default=None)
     ap.add_argument("--scale", type=float, default=SCALE)
+    ap.add_argument("--stray", choices=("cohesive", "frictional"), default="cohesive",
+                    help="the stray contacts of step 1: cohesive (LMGC90 as it is) or frictional (bcm's bonds only)")
+    ap.add_argument("--recup-tol", type=float, default=None,
+                    help="m: find last step's contacts by position (RecupRloc(tol)) instead of by vertex ids")
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     tess = generate(a.d, n_v=a.nv, lam=a.lam, seed=a.seed)
     params = CrushParams(sigma_c=a.sigma_c, mu_s=a.mu_s, bond_law="point", platen_friction=a.platen_friction,
                          loading="velocity", strain_step=a.strain_step, tol=a.tol, max_sweeps=a.max_sweeps,
                          accel="none")
-    _, summ = crush_lmgc90(tess, params, a.out, scale=a.scale, steps=a.steps)
+    _, summ = crush_lmgc90(tess, params, a.out, scale=a.scale, steps=a.steps, stray=a.stray, recup_tol=a.recup_tol)
     print(json.dumps({k: v for k, v in summ.items() if k not in ("unmatched", "tessellation", "derived")}, indent=1))
 
 
