@@ -71,6 +71,9 @@ UNMATCHED = {
     "loading='spring'": "not driven: LMGC90 has velocity- or force-driven dofs only (a spring would be an "
                         "explicit force per step from Python)",
     "post_peak_sweeps": "no post-peak cap in the peer run",
+    "contact identity": "LMGC90 finds a contact of the last step by its vertex and segment ids (mod_PLPLx.f90, "
+                        "recup_rloc_PLPLx): a bonded side found again under other ids loses its cohesion; "
+                        "recup_tol finds contacts by position instead (RecupRloc(tol))",
     "detection": "bcm never detects bonded pairs and skips polygon pairs while the disk is one body; LMGC90 "
                  "detects every pair within the alert distance, and stray vertex contacts of step 1 get "
                  "cohesion too (mod_nlgs.f90, prep_nlgs: Mstck for every contact of step 1)",
