@@ -47,6 +47,7 @@ include: "workflow/rules/readings.smk"
 include: "workflow/rules/cache_check.smk"
 include: "workflow/rules/accuracy.smk"
 include: "workflow/rules/levers.smk"
+include: "workflow/rules/peers.smk"
 
 
 localrules:

@@ -2,18 +2,6 @@
 # and for the plain-NLGS baseline, measured in the same job; cost exponent; sigma_p error of the
 # defaults; the paper config priced with that cost curve). Not part of `all`: timings depend on the machine, so it runs only when asked for
 # (`snakemake -c2 benchmarks`). One job on purpose: the ratios need both runs on an idle core.
-from snakemake.exceptions import WorkflowError
-
-
-def bench_threads():
-    """Every core of a local run (-c N). A cluster executor (profiles/slurm) has no total number of
-    cores, and `workflow.cores` raises there while the Snakefile is parsed: 2 CPUs, the local CI's."""
-    try:
-        return workflow.cores
-    except WorkflowError:
-        return 2
-
-
 rule benchmarks:
     input:
         crush="benchmarks/bench_crush.py",

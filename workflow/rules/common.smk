@@ -9,6 +9,8 @@ import sys
 
 import numpy
 
+from snakemake.exceptions import WorkflowError
+
 from bcm.plan import (
     FIGURES,
     LIMIT_FIGURES,
@@ -167,3 +169,13 @@ TESS_PRIORITY = 1.0 + max(CRUSH_PRIORITY.values(), default=0.0)
 
 def crush_priority(wildcards):
     return CRUSH_PRIORITY[f"{wildcards.tess}/{wildcards.cp}"]
+
+
+def bench_threads():
+    """Every core of a local run (-c N). A cluster executor (profiles/slurm) has no total number of
+    cores, and `workflow.cores` raises there while the Snakefile is parsed: 2 CPUs, the local CI's.
+    """
+    try:
+        return workflow.cores
+    except WorkflowError:
+        return 2

@@ -21,6 +21,8 @@ rule peer_lmgc90_build:
         "results/peers/lmgc90_prefix.txt",
     log:
         "results/logs/peer_lmgc90_build.log",
+    conda:
+        "../envs/bcm.yaml"
     shell:
         "bash {input} > {output} 2> {log}"
 
@@ -44,26 +46,28 @@ rule peer_lmgc90_compare:
         series=directory("results/peers/series"),
     log:
         "results/logs/peer_lmgc90_compare.log",
+    conda:
+        "../envs/bcm.yaml"
     threads: 1
     params:
         disks="--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
-              "--max-steps 150 --stray frictional --bcm-extrapolate 0",
+        "--max-steps 150 --stray frictional --bcm-extrapolate 0",
         first="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 --max-sweeps 3000 30000 300000 --first-step "
-              "--stray frictional --bcm-extrapolate 0",
+        "--stray frictional --bcm-extrapolate 0",
         first_mu03="--nv 100 --seeds 1 --mu 0.3 --steps 2e-8 --tol 1e-7 --max-sweeps 3000000 --first-step "
-                   "--stray frictional --bcm-extrapolate 0",
+        "--stray frictional --bcm-extrapolate 0",
         noscale="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 --max-sweeps 300000 --first-step "
-                "--stray frictional --scale 1.0 --codes lmgc90",
+        "--stray frictional --scale 1.0 --codes lmgc90",
         variants="--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
-                 "--max-steps 150",
+        "--max-steps 150",
         stray="--nv 100 150 200 --seeds 1 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
-              "--max-steps 150",
+        "--max-steps 150",
         order="--nv 100 --seeds 1 2 --mu 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 --max-steps 150 "
-              "--stray frictional --bcm-extrapolate 0 --lmgc90-order reverse --bcm-order storage",
+        "--stray frictional --bcm-extrapolate 0 --lmgc90-order reverse --bcm-order storage",
         recup="--nv 100 150 200 --seeds 1 2 --mu 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
-              "--max-steps 150 --stray frictional --lmgc90-recup-tol 1e-8 --codes lmgc90",
+        "--max-steps 150 --stray frictional --lmgc90-recup-tol 1e-8 --codes lmgc90",
         noscale_crush="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 2e-7 --tol 1e-6 --max-sweeps 3000 --max-steps 150 "
-                      "--stray frictional --scale 1.0 --codes lmgc90",
+        "--stray frictional --scale 1.0 --codes lmgc90",
     shell:
         "export LMGC90_PREFIX=$(cat {input.prefix}); ("
         "nice python {input.compare} {params.first} --csv {output.first} && "
@@ -88,6 +92,8 @@ rule peer_lmgc90_rungs:
         "results/tables/peer_lmgc90_rungs.csv",
     log:
         "results/logs/peer_lmgc90_rungs.log",
+    conda:
+        "../envs/bcm.yaml"
     shell:
         "export LMGC90_PREFIX=$(cat {input.prefix}); nice python {input.script} --csv {output} > {log} 2>&1"
 
@@ -110,6 +116,8 @@ rule peer_lmgc90_report:
         png="results/peers/lmgc90_overlay.png",
     log:
         "results/logs/peer_lmgc90_report.log",
+    conda:
+        "../envs/bcm.yaml"
     shell:
         "python {input.report} --disks {input.disks} --first {input.first} {input.first_mu03} --noscale {input.noscale} "
         "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --order {input.order} "
