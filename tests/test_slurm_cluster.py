@@ -3,13 +3,14 @@
 The cluster is started by tests/slurm/start-cluster.sh (slurmctld, slurmd, munged, slurmdbd on a
 local MariaDB; .ci/run starts and stops it). Without a cluster these tests fail when CI=true and
 skip otherwise. Each run works in a temporary copy of the project with its own between-workflow
-cache, so every simulation really runs as a SLURM job:
+cache, so every simulation really runs as a SLURM job; the copy holds the committed files of results/
+as a clone does:
 
 - the smoke chain, `snakemake --workflow-profile profiles/slurm --configfile config/smoke.yaml`,
   with the account and partition of the local cluster given the profile's way (its
   default-resources block on the command line, plus slurm_account and slurm_partition): every
   tessellation, crush and limit bound is a SLURM job that `sacct` lists as COMPLETED, the local
-  rules are not; every table of results/tables/ and results/summary.md equal a local
+  rules are not; the figure tables, run_cost.csv and results/summary.md equal a local
   `snakemake -c2` run's byte for byte, wall-time columns aside; a second run has nothing to do.
   The local run is $BCM_SLURM_REFERENCE (a project directory where `snakemake -c2 --configfile
   config/smoke.yaml` ran: .ci/run passes its own smoke chain's) or, if that is not set, one run here.
@@ -34,6 +35,9 @@ from conftest import copy_project
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = ["--configfile", "config/smoke.yaml"]
+FIGS = ["fig1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9"]
+# what the chain writes and the comparison covers
+COMPARED = [*(f"tables/{f}.csv" for f in FIGS), "tables/run_cost.csv", "summary.md"]
 ACCOUNT = os.environ.get("BCM_SLURM_ACCOUNT", "bcm")  # tests/slurm/start-cluster.sh's
 PARTITION = os.environ.get("BCM_SLURM_PARTITION", "debug")
 SLURM_RULES = ("tessellate", "crush", "limit")  # the rules that run as SLURM jobs (the others are localrules)
@@ -70,6 +74,19 @@ def cluster():
         if IN_CI:
             pytest.fail(msg + "; CI=true, so this is a failure")
         pytest.skip(msg)
+
+
+def copy_clone(dest):
+    """The project as a clone holds it: the workflow and engine (conftest.copy_project) and the files of
+    results/ under version control. The summary reads one of them when present (the readings study's
+    table, results/tables/readings.csv), so a copy without them writes another summary.md."""
+    copy_project(dest)
+    p = subprocess.run(["git", "-C", str(REPO), "ls-files", "results"], capture_output=True, text=True)
+    tracked = p.stdout.split() if p.returncode == 0 else [
+        str(f.relative_to(REPO)) for f in (REPO / "results/tables").glob("readings.csv")]
+    for name in tracked:
+        (dest / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(REPO / name, dest / name)
 
 
 def profile_resources():
@@ -146,7 +163,7 @@ def reference(tmp_path_factory):
         assert (res / "summary.md").is_file(), f"BCM_SLURM_REFERENCE={given}: no results/summary.md there"
         return res
     wf = tmp_path_factory.mktemp("local")
-    copy_project(wf)
+    copy_clone(wf)
     p = subprocess.run([sys.executable, "-m", "snakemake", "-c2", *SMOKE], cwd=wf, env=env_for(wf),
                        capture_output=True, text=True)
     assert p.returncode == 0, (p.stdout + p.stderr)[-4000:]
@@ -158,7 +175,7 @@ def slurm_chain(cluster, tmp_path_factory):
     # one project copy for the chain and the fault test: Numba's on-disk cache is keyed on the
     # sources' paths, so a second copy would compile the kernels again inside its first crush jobs
     wf = tmp_path_factory.mktemp("slurm")
-    copy_project(wf)
+    copy_clone(wf)
     t0 = time.perf_counter()
     rc, out = smk_slurm(wf, *SMOKE, log=wf / "slurm-run.log")
     wall = time.perf_counter() - t0
@@ -198,15 +215,13 @@ def test_every_simulation_ran_as_a_completed_slurm_job(slurm_chain):
 def test_tables_and_summary_equal_the_local_run(slurm_chain, reference):
     wf = slurm_chain[0]
     ours = wf / "results"
-    names = sorted(p.relative_to(reference).as_posix() for p in (reference / "tables").glob("*.csv"))
-    assert names and sorted(p.relative_to(ours).as_posix() for p in (ours / "tables").glob("*.csv")) == names
-    for name in [*names, "summary.md"]:
+    for name in COMPARED:
         a, b = table_rows(ours / name), table_rows(reference / name)
         assert a == b, f"{name} differs between the SLURM run and the local run"
     # the tables without a timing column are equal as files
-    same_bytes = [n for n in [*names, "summary.md"] if (ours / n).read_bytes() == (reference / n).read_bytes()]
-    timed = [n for n in names if any(TIMING.search(c) for c in (reference / n).read_text().split("\n", 1)[0].split(","))]
-    assert set(same_bytes) | set(timed) == {*names, "summary.md"}, (same_bytes, timed)
+    same_bytes = [n for n in COMPARED if (ours / n).read_bytes() == (reference / n).read_bytes()]
+    timed = [n for n in COMPARED if n.endswith(".csv") and any(TIMING.search(c) for c in (reference / n).read_text().split("\n", 1)[0].split(","))]
+    assert set(same_bytes) | set(timed) == set(COMPARED), (same_bytes, timed)
     print(f"\nequal to the local run byte for byte: {', '.join(same_bytes)}; "
           f"and with their timing columns aside: {', '.join(timed)}")
 
