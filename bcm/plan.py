@@ -194,7 +194,8 @@ class Plan:
 
     def _check_levers(self):
         """A figure's ``lever`` sets numerics only (:data:`LEVER_FIELDS`), and is validated on at
-        least min(20, samples) disks per set: the contract of docs/accuracy.md, "Speed levers"."""
+        least min(20, samples) disks per set (``validate_samples``, that by default): the contract
+        of docs/accuracy.md, "Speed levers"."""
         for fig in LEVER_FIGURES:
             lev = self.config[fig].get("lever")
             if lev is None:
@@ -207,7 +208,7 @@ class Plan:
                 )
             samples = self.config[fig]["samples"]
             need = min(20, samples)
-            if not need <= lev["validate_samples"] <= samples:
+            if not need <= lev.get("validate_samples", need) <= samples:
                 raise ValueError(
                     f"config key {fig}.lever.validate_samples: {lev['validate_samples']}; must be "
                     f">= min(20, {fig}.samples) = {need} and <= {fig}.samples = {samples}"
@@ -222,7 +223,7 @@ class Plan:
         to this row (``lever``) and is adopted, and the row's validation pair where its sample is
         one of the lever's first ``validate_samples``."""
         lev = self.config[fig].get("lever") if lever else None
-        if lev is not None and labels["sample"] < lev["validate_samples"]:
+        if lev is not None and labels["sample"] < lev.get("validate_samples", min(20, self.config[fig]["samples"])):
             sets = self.lever_sets.setdefault(fig, {"reference": [], "lever": []})
             sets["reference"].append({"run": self.run_id(tid, fig, **over), **labels})
             sets["lever"].append({"run": self.run_id(tid, fig, lever=lev["crush"], **over), **labels})

@@ -88,7 +88,7 @@ fig6:
   crush: {sigma_c: 1.0e+7}
   # A speed lever of a figure: numerics laid over its crush settings, used by the figure once
   # `adopted`, after `snakemake -c2 levers` has shown on the figure's first `validate_samples`
-  # disks of every set (>= 20, or all of a smaller set) that it moves each statistic the figure
+  # disks of every set (default and least: 20, or all of a smaller set) that it moves each statistic the figure
   # reports by <= 0.2 of its 95 % half-interval and each mean sigma_p by <= 1 % (docs/accuracy.md,
   # "Speed levers"; results/tables/lever_<fig>.csv, results/levers.md). Here only at mu_s <= 0.3:
   # at 0.6 the same lever moved the mean by -12 % [-19, -5] on these 9 disks (the peaks there
@@ -96,7 +96,6 @@ fig6:
   lever:
     crush: {tol: 3.0e-7, max_sweeps: 10000}
     mu_s: [0.0, 0.1, 0.2, 0.3]
-    validate_samples: 9
     adopted: false
 
 # Fig 7: Weibull statistics vs lambda: five lambda in [0, 0.8], 30 tessellations each.
@@ -109,7 +108,6 @@ fig7:
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
   lever:   # see fig6.lever; validated on the first 20 disks of each lambda
     crush: {tol: 3.0e-7, max_sweeps: 10000}
-    validate_samples: 20
     adopted: false
 
 # Fig 8: normal-force network just before rupture.
@@ -137,7 +135,6 @@ fig9:
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
   lever:   # see fig6.lever; validated on all 11 disks of each (d, d0, lambda)
     crush: {tol: 3.0e-7, max_sweeps: 10000}
-    validate_samples: 11
     adopted: false
 
 # ---------------------------------------------------------------------------------------------

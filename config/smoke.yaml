@@ -19,12 +19,12 @@ fig6:
   n_v: 25
   samples: 3
   mu_s: [0.0, 0.5, 1.0]
-  lever: {crush: {max_sweeps: 2000}, mu_s: [0.0], validate_samples: 3, adopted: false}
+  lever: {crush: {max_sweeps: 2000}, mu_s: [0.0], adopted: false}
 fig7:
   n_v: 30
   lam: [0.0, 0.8]
   samples: 4
-  lever: {crush: {max_sweeps: 2000}, validate_samples: 4, adopted: true}
+  lever: {crush: {max_sweeps: 2000}, adopted: true}
 fig8: {n_v: 30, crush: {mu_s: 0.0}}
 fig9:
   samples: 3
@@ -37,7 +37,7 @@ fig9:
     d: [0.008, 0.012]
     lam: [0.8]
   crush: {mu_s: 0.0}
-  lever: {crush: {max_sweeps: 2000}, validate_samples: 3, adopted: true}
+  lever: {crush: {max_sweeps: 2000}, adopted: true}
 
 benchmarks: {nv: [20, 40], lam: [0.8, 0.0], other_lam_max_nv: 20, baseline_max_nv: 40, reference_nv: [40], kernel_nv: 100, kernel_sweeps: 100}
 # A tiny readings study: every bond law, both poles, the spring and one paper-regime loading.

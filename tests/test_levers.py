@@ -33,8 +33,9 @@ def with_lever(config, fig, **lever):
 def test_lever_sets_pair_the_figures_reference_crushes_with_the_lever(config):
     plan = Plan(config)
     sets = plan.lever_sets["fig7"]
-    n = config["fig7"]["lever"]["validate_samples"] * len(config["fig7"]["lam"])
-    assert len(sets["reference"]) == len(sets["lever"]) == n
+    # by default the contract's least: 20 disks per lambda of Fig 7's 30, all 11 of each Fig 9 point
+    assert len(sets["reference"]) == len(sets["lever"]) == 20 * len(config["fig7"]["lam"])
+    assert len(plan.lever_sets["fig9"]["reference"]) == len(plan.fig_runs["fig9"])
     for ref, lev in zip(sets["reference"], sets["lever"]):
         assert {k: v for k, v in ref.items() if k != "run"} == {k: v for k, v in lev.items() if k != "run"}
         a, b = plan.runs[ref["run"]], plan.runs[lev["run"]]

@@ -59,11 +59,11 @@ $defs:
     # (`snakemake -c2 levers`; docs/accuracy.md, "Speed levers")
     type: object
     additionalProperties: false
-    required: [crush, adopted, validate_samples]
+    required: [crush, adopted]
     properties:
       crush: {$ref: "#/$defs/crush"}
       adopted: {type: boolean}
-      validate_samples: {type: integer, minimum: 1}
+      validate_samples: {type: integer, minimum: 1}   # default min(20, samples)
       mu_s:
         type: array
         uniqueItems: true
