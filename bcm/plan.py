@@ -208,7 +208,7 @@ class Plan:
                 )
             samples = self.config[fig]["samples"]
             need = min(20, samples)
-            if not need <= lev.get("validate_samples", need) <= samples:
+            if not need <= self._validate_samples(fig) <= samples:
                 raise ValueError(
                     f"config key {fig}.lever.validate_samples: {lev['validate_samples']}; must be "
                     f">= min(20, {fig}.samples) = {need} and <= {fig}.samples = {samples}"
@@ -218,12 +218,17 @@ class Plan:
                 if missing:
                     raise ValueError(f"config key fig6.lever.mu_s: {missing[0]:g} is not one of fig6.mu_s")
 
+    def _validate_samples(self, fig):
+        """How many disks per set the lever of ``fig`` is validated on: its ``validate_samples``,
+        by default the contract's least, min(20, samples)."""
+        return self.config[fig]["lever"].get("validate_samples", min(20, self.config[fig]["samples"]))
+
     def _figure_run(self, fig, tid, labels, lever=True, **over):
         """Plan the crush of one figure row: with the figure's lever where it has one that applies
         to this row (``lever``) and is adopted, and the row's validation pair where its sample is
         one of the lever's first ``validate_samples``."""
         lev = self.config[fig].get("lever") if lever else None
-        if lev is not None and labels["sample"] < lev.get("validate_samples", min(20, self.config[fig]["samples"])):
+        if lev is not None and labels["sample"] < self._validate_samples(fig):
             sets = self.lever_sets.setdefault(fig, {"reference": [], "lever": []})
             sets["reference"].append({"run": self.run_id(tid, fig, **over), **labels})
             sets["lever"].append({"run": self.run_id(tid, fig, lever=lev["crush"], **over), **labels})
