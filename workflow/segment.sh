@@ -9,7 +9,7 @@
 # time (s), Snakemake's exit code, the jobs it finished, and the arguments. Snakemake's own log
 # is kept beside it (segment_<start>.log). results/PROVENANCE.md lists these lines.
 set -u
-: "${SNAKEMAKE_OUTPUT_CACHE:?set SNAKEMAKE_OUTPUT_CACHE to the run's cache directory (outside the work tree)}"
+: "${SNAKEMAKE_OUTPUT_CACHE:?set SNAKEMAKE_OUTPUT_CACHE to the cache directory of the run (outside the work tree)}"
 cd "$(dirname "$0")/.."
 mkdir -p "$SNAKEMAKE_OUTPUT_CACHE"
 segments=${BCM_SEGMENTS:-$(dirname "$SNAKEMAKE_OUTPUT_CACHE")/segments.tsv}

@@ -1,0 +1,85 @@
+"""workflow/segment.sh: one logged segment of a long run, checked with a stand-in `snakemake`."""
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+FAKE_SNAKEMAKE = """#!/usr/bin/env bash
+echo "args: $*"
+echo "Finished jobid: 1 (Rule: tessellate)"
+echo "Finished jobid: 2 (Rule: crush)"
+exit "${FAKE_RC:-0}"
+"""
+
+
+@pytest.fixture
+def tree(tmp_path):
+    """A git tree holding segment.sh, and a PATH whose `snakemake` only echoes."""
+    work = tmp_path / "tree"
+    (work / "workflow").mkdir(parents=True)
+    shutil.copy(ROOT / "workflow" / "segment.sh", work / "workflow" / "segment.sh")
+    env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
+               GIT_COMMITTER_EMAIL="t@t")
+    for cmd in (["init", "-q"], ["add", "."], ["commit", "-qm", "tree"]):
+        subprocess.run(["git", *cmd], cwd=work, check=True, env=env)
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "snakemake").write_text(FAKE_SNAKEMAKE)
+    (bin_dir / "snakemake").chmod(0o755)
+    env["PATH"] = f"{bin_dir}:{env['PATH']}"
+    env["SNAKEMAKE_OUTPUT_CACHE"] = str(tmp_path / "cache" / "snakemake")
+    env.pop("BCM_SEGMENTS", None)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=work, env=env,
+                            capture_output=True, text=True, check=True).stdout.strip()
+    return work, env, commit
+
+
+def _segment(work, env, *args, rc=0):
+    env = dict(env, FAKE_RC=str(rc))
+    return subprocess.run(["bash", str(work / "workflow" / "segment.sh"), *args], cwd=work,
+                          env=env, capture_output=True, text=True, timeout=60)
+
+
+def test_script_parses():
+    subprocess.run(["bash", "-n", str(ROOT / "workflow" / "segment.sh")], check=True)
+
+
+def test_each_segment_appends_one_line(tree):
+    work, env, commit = tree
+    segments = Path(env["SNAKEMAKE_OUTPUT_CACHE"]).parent / "segments.tsv"
+    first = _segment(work, env, "levers", "fig4")
+    assert first.returncode == 0, first.stderr
+    second = _segment(work, env, "fig9", rc=3)
+    assert second.returncode == 3, second.stderr
+    lines = segments.read_text().splitlines()
+    assert lines[0].split("\t") == ["commit", "start", "end", "wall_s", "rc", "jobs_finished",
+                                    "args"]
+    assert len(lines) == 3
+    row1, row2 = (line.split("\t") for line in lines[1:])
+    assert row1[0] == commit and row1[4:] == ["0", "2", "levers fig4"]
+    assert row2[0] == commit and row2[4:] == ["3", "2", "fig9"]
+    assert int(row1[3]) >= 0
+    logs = sorted(segments.parent.glob("segment_*.log"))
+    assert logs and "args: -c2 fig9" in logs[-1].read_text()
+
+
+def test_a_dirty_tree_is_marked(tree):
+    work, env, commit = tree
+    (work / "workflow" / "segment.sh").write_text(
+        (work / "workflow" / "segment.sh").read_text() + "\n# edited\n")
+    assert _segment(work, env, "all").returncode == 0
+    segments = Path(env["SNAKEMAKE_OUTPUT_CACHE"]).parent / "segments.tsv"
+    assert segments.read_text().splitlines()[1].split("\t")[0] == f"{commit}+dirty"
+
+
+def test_no_cache_named_is_an_early_error(tree):
+    work, env, _ = tree
+    env = {k: v for k, v in env.items() if k != "SNAKEMAKE_OUTPUT_CACHE"}
+    out = _segment(work, env, "all")
+    assert out.returncode != 0
+    assert "SNAKEMAKE_OUTPUT_CACHE" in out.stderr
+    assert "args:" not in out.stdout
