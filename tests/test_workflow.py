@@ -264,7 +264,7 @@ def test_smoke_chain_runs_a_tiny_readings_study(wf):
     config's reading (the smoke config keeps config.yaml's bond law, side-plastic)."""
     text = (wf / "results/readings.md").read_text()
     for name in ("side-plastic|flat", "side-brittle|vertex", "point|flat|pf0.3|lmgc90_v2e-5"):
-        assert f"| {name}" in text, name
+        assert "| " + name.replace("|", "\\|") in text, name  # pipes in a cell are escaped
     t = pd.read_csv(wf / "results/tables/readings.csv")
     assert set(t.stage) == {"screen", "headline"}
     assert {"sp_mu0", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"} <= set(t.quantity)

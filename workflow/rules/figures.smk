@@ -77,6 +77,9 @@ rule summary:
         # so that the default target never runs the study's 602 crushes; after rerunning the
         # study, `snakemake -c2 --forcerun summary` updates the summary.
         readings="results/tables/readings.csv",
+        caveats=config["readings"].get("caveats", {}),
+        levers={fig: config[fig].get("lever") for fig in ("fig6", "fig7", "fig9")},
+        fig7_nv=config["fig7"]["n_v"],
     script:
         "../scripts/summary.py"
 

@@ -137,6 +137,14 @@ properties:
       regimes: {type: object, minProperties: 1, additionalProperties: {$ref: "#/$defs/crush"}}
       crush: {$ref: "#/$defs/crush"}
       screen: {$ref: "#/$defs/reading_set"}
+      caveats:
+        type: object
+        additionalProperties: false
+        properties:
+          bond_law: {type: object, additionalProperties: {type: string, minLength: 1}}
+          pole: {type: object, additionalProperties: {type: string, minLength: 1}}
+          platen_friction: {type: object, additionalProperties: {type: string, minLength: 1}}
+          regime: {type: object, additionalProperties: {type: string, minLength: 1}}
       headline:
         type: object
         additionalProperties: false

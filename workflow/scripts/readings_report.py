@@ -119,7 +119,8 @@ def wide(stage, quantities):
     out.append("| " + " | ".join(paper) + " |")
     for name, g in t.groupby("reading", sort=True):  # by name: a law's readings together
         g = g.set_index("quantity")
-        out.append(f"| {name} | " + " | ".join(cell(g.loc[q], q) if q in g.index else "–" for q in quantities) + " |")
+        label = name.replace("|", "\\|")  # a reading's name holds pipes: escaped, or they split the cell
+        out.append(f"| {label} | " + " | ".join(cell(g.loc[q], q) if q in g.index else "–" for q in quantities) + " |")
     return out
 
 

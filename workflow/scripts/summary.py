@@ -116,16 +116,45 @@ lines += [
     "(config/config.yaml argues each).",
 ]
 rd_path = snakemake.params.readings
+caveats = snakemake.params.caveats
+
+
+def md_cell(text):
+    """A table cell: a reading's name holds pipes, which would split the cell unescaped."""
+    return str(text).replace("|", "\\|")
+
+
+def why_not(r):
+    """The one-line reasons a reading is not the config's: one per factor where the two differ."""
+    out = []
+    for f in ("bond_law", "pole", "platen_friction", "regime"):
+        level, ours = r[f], mine[f] if f != "regime" else (mine["regime"] or "")
+        if f == "platen_friction":
+            def same(a, b):
+                return bool(np.isclose(float(a), float(b)))
+        else:
+            def same(a, b):
+                return a == b
+        if same(level, ours):
+            continue
+        text = next((v for k, v in caveats.get(f, {}).items() if same(k, level)),
+                    "no reason recorded (config readings.caveats)")
+        out.append(f"{f} {level:g}: {text}" if f == "platen_friction" else f"{f} {level}: {text}")
+    return "; ".join(out) if out else "the config's reading"
+
+
 if os.path.exists(rd_path) and os.path.getsize(rd_path) > 0:
     rd = pd.read_csv(rd_path)
     is_mine = ((rd.bond_law == mine["bond_law"]) & (rd.pole == mine["pole"])
                & np.isclose(rd.platen_friction, mine["platen_friction"]) & (rd.regime == mine["regime"]))
     lines += [
         "The readings study (results/readings.md, reduced disks) measures the same numbers for every "
-        "reading; the closest to the paper is the one with the smallest |log(ours/paper)|.",
+        "reading; the closest to the paper is the one with the smallest |log(ours/paper)|, and the "
+        "last column says, factor by factor, why it is not the config's reading (config/config.yaml, "
+        "readings.caveats).",
         "",
-        "| quantity | paper | this reading (readings study) | closest reading | its value |",
-        "|---|---|---|---|---|",
+        "| quantity | paper | this reading (readings study) | closest reading | its value | why it is not the config's reading |",
+        "|---|---|---|---|---|---|",
     ]
     for q in ["sp_mu0", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"]:
         g = rd[(rd.quantity == q) & np.isfinite(rd.value) & (rd.value > 0)]
@@ -137,10 +166,45 @@ if os.path.exists(rd_path) and os.path.getsize(rd_path) > 0:
             own = g[is_mine.loc[g.index]]
         best = g.loc[(np.log(g.value / paper)).abs().idxmin()]
         fmt = lambda r: f"{r.value:.3g}" + (f" [{r.lo:.3g}, {r.hi:.3g}]" if np.isfinite(r.lo) else "")  # noqa: E731
-        lines.append(f"| {q} | {paper:g} | {fmt(own.iloc[0]) if len(own) else '–'} | {best.reading} ({best.stage}) | "
-                     f"{fmt(best)} |")
+        lines.append(f"| {q} | {paper:g} | {fmt(own.iloc[0]) if len(own) else '–'} | {md_cell(best.reading)} ({best.stage}) | "
+                     f"{fmt(best)} | {why_not(best)} |")
 else:
     lines += ["", "The other readings are measured by `snakemake -c2 readings`; rerun the summary after it."]
+
+# Fig 7's m at every lambda and Fig 9's exponents, each with its bootstrap interval
+lines += ["", "## Fig 7: the Weibull modulus m(λ)", "",
+          f"Unbiased m (MLE × (N−2)/(N−0.68)), censored disks kept; {ci:.0%} bootstrap intervals "
+          f"({snakemake.params.stats['n_boot']} resamples). σ_w in units of σc. Paper: m = {P['m_lam0']:g} at "
+          f"λ = 0 rising to {P['m_lam08']:g} at λ = 0.8.", "",
+          "| λ | N (failed) | m | m interval | σ_w/σc | σ_w interval |", "|---|---|---|---|---|---|"]
+for _, r in t7.iterrows():
+    sc = r.sigma_c
+    lines.append(f"| {r.lam:g} | {int(r.n)} ({int(r.n_failed)}) | {r.m:.3g} | [{r.m_lo:.3g}, {r.m_hi:.3g}] | "
+                 f"{r.sigma_w / sc:.3g} | [{r.sigma_w_lo / sc:.3g}, {r.sigma_w_hi / sc:.3g}] |")
+paper_b = {"lam0.8_all": P["b_lam08"], "lam0_const_d_b": P["b_lam0"]}
+lines += ["", "## Fig 9: the size effect σp ∝ n_v^(−b)", "",
+          f"Power laws fitted to the points where at least half the disks failed; {ci:.0%} bootstrap "
+          "intervals over the disks of each point.", "",
+          "| fit | points | b | b interval | paper |", "|---|---|---|---|---|"]
+for _, r in t9[t9.kind == "fit"].iterrows():
+    pb = paper_b.get(r.fit)
+    lines.append(f"| {r.fit} | {int(r.points)} | {r.b:.3g} | [{r.b_lo:.3g}, {r.b_hi:.3g}] | "
+                 f"{f'{pb:g}' if pb is not None else '–'} |")
+
+# The settings each figure ran with: its speed lever when adopted (results/levers.md)
+lines += ["", "## Settings per figure", ""]
+for fig, lv in snakemake.params.levers.items():
+    if not lv:
+        lines.append(f"- {fig}: the config's crush settings (no lever).")
+    elif lv.get("adopted"):
+        where = f" at μs {lv['mu_s']}" if "mu_s" in lv else ""
+        lines.append(f"- {fig}: lever {lv['crush']}{where}, adopted after its validation "
+                     f"(results/levers.md, results/tables/lever_{fig}.csv).")
+    else:
+        lines.append(f"- {fig}: the config's crush settings; its lever {lv['crush']} is not adopted.")
+if snakemake.params.fig7_nv is not None:
+    lines.append(f"- fig7: n_v = {snakemake.params.fig7_nv}, as the paper's text describes the series; "
+                 "its caption gives 500 for panel (a).")
 lines += ["", "Per-figure numbers: results/tables/figN.csv.", ""]
 with open(snakemake.output[0], "w") as f:
     f.write("\n".join(lines))
