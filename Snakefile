@@ -48,6 +48,7 @@ include: "workflow/rules/cache_check.smk"
 include: "workflow/rules/accuracy.smk"
 include: "workflow/rules/levers.smk"
 include: "workflow/rules/peers.smk"
+include: "workflow/rules/provenance.smk"
 
 
 localrules:
@@ -64,6 +65,7 @@ localrules:
     lever_check,
     levers_report,
     levers,
+    provenance,
 
 
 rule all:
