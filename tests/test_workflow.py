@@ -269,6 +269,11 @@ def test_smoke_chain_runs_a_tiny_readings_study(wf):
     assert set(t.stage) == {"screen", "headline"}
     assert {"sp_mu0", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"} <= set(t.quantity)
     assert (t[t.quantity == "m_lam0.8"].paper == 10.0).all()
+    # each row says where its peaks were: the median peak step (from 1) and the runs capped there
+    assert (t.peak_step_median >= 1).all() and t.peak_at_cap.between(0, t.n).all()
+    assert "## The peak step" in text and "| peak step at the sweep cap |" in text
+    summary = (wf / "results/summary.md").read_text()
+    assert "| why it is not the config's reading |" in summary and "## Fig 7: the Weibull modulus m(λ)" in summary
     assert (wf / "results/figures/readings.png").stat().st_size > 0
     summary = (wf / "results/summary.md").read_text()
     assert "## The reading" in summary and "bond law **side-plastic**" in summary

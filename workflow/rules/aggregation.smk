@@ -8,7 +8,8 @@ AGG_NEEDS = {
     "fig7": {"series": [], "network": False, "tess": False},
     "fig8": {"series": [], "network": True, "tess": True},
     "fig9": {"series": [], "network": False, "tess": False},
-    "readings": {"series": [], "network": False, "tess": False},
+    # the step number and convergence flag of every step: whether the peak step hit the sweep cap
+    "readings": {"series": ["step", "converged"], "network": False, "tess": False},
 }
 for _name in AGG_RUNS:
     AGG_NEEDS.setdefault(_name, {"series": [], "network": False, "tess": False})

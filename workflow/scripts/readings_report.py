@@ -8,6 +8,10 @@ its interval, the paper's value where it gives one, and a verdict. Quantities:
   paired bootstrap of the disks;
 * m_lam<λ>: Weibull modulus (censored MLE, unbiased, Monte Carlo interval; figlib);
 * b_lam<λ>: size exponent of σp ∝ n_v^-b (figlib.power_law, bootstrap interval).
+Each row also gives, over its runs, the median step of the peak (``peak_step_median``; step 1 is
+the first load step) and how many runs' peak step ended at the sweep cap unconverged
+(``peak_at_cap``): under imposed platen velocity at the paper's sweep cap the peak is an early,
+capped step, so σp there measures what the capped iterations build, not a quasi-static peak.
 """
 import os
 import sys
@@ -40,6 +44,15 @@ def verdict(v, lo, hi, paper):
     return f"differs: paper {side}, ours/paper = {v / paper:.2f}"
 
 
+# per run: the step of the peak and whether that step's solve stopped at the sweep cap
+def _peak_at_cap(r):
+    steps, conv = np.asarray(r.s_step), np.asarray(r.s_converged, dtype=bool)
+    at = np.flatnonzero(steps == r.peak_step)
+    return bool(len(at) and not conv[at[0]])
+
+
+df["peak_at_cap"] = [_peak_at_cap(r) for r in df.itertuples()]
+df["peak_step_1"] = df.peak_step + 1  # the series counts steps from 0; the report from 1
 rows = []
 
 
@@ -48,7 +61,8 @@ def add(g, stage, quantity, value, lo, hi, n, n_failed, note=""):
     first = g.iloc[0]
     rows.append(dict(reading=first.reading, stage=stage, **{f: first[f"r_{f}"] for f in FACTORS},
                      quantity=quantity, value=value, lo=lo, hi=hi, paper=paper, n=n, n_failed=n_failed,
-                     verdict=verdict(value, lo, hi, paper), note=note, wall_time_s=float(g.wall_time.sum())))
+                     verdict=verdict(value, lo, hi, paper), note=note, wall_time_s=float(g.wall_time.sum()),
+                     peak_step_median=float(g.peak_step_1.median()), peak_at_cap=int(g.peak_at_cap.sum())))
 
 
 def fig6_rows(g, stage):
@@ -157,6 +171,16 @@ for law, g in scr.groupby("bond_law", sort=False):
             v = gv.set_index("quantity").value
             cells = [f"{v[q] / ref[q]:.3g}" if q in v and q in ref and np.isfinite(v[q] / ref[q]) else "–" for q in mus]
             lines.append(f"| {law} | {f} | {lev} | " + " | ".join(cells) + " |")
+# where the peak is: its step and whether the sweep cap ended that step (one row per reading and stage)
+lines += ["", "## The peak step", "",
+          "Per reading, over all its runs: the step of the peak (step 1 is the first load step) and the runs",
+          "whose peak step ended at the sweep cap without converging. A peak in the first steps at the",
+          "cap is what the capped iterations build while the platens' velocity is taken up, not a",
+          "quasi-static peak (docs/peers.md).", "",
+          "| reading | stage | runs | peak step, median [range] | peak step at the sweep cap |", "|---|---|---|---|---|"]
+for (name, stage), g in df.drop_duplicates(["run", "reading", "stage"]).groupby(["reading", "stage"], sort=True):
+    lines.append(f"| {name.replace('|', chr(92) + '|')} | {stage} | {len(g)} | {g.peak_step_1.median():g} "
+                 f"[{int(g.peak_step_1.min())}, {int(g.peak_step_1.max())}] | {int(g.peak_at_cap.sum())}/{len(g)} |")
 # the fracture definition: runs whose fragments carried the peak again after the split
 lines += ["", "## Failure definition", "",
           "σp is the largest σ_F up to the step at which the disk splits into two fragments of at least",
