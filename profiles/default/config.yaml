@@ -16,8 +16,10 @@ keep-going: false
 # stop with IncompleteFilesException; with this it deletes those outputs and reruns the job
 # (tests/test_faults.py).
 rerun-incomplete: true
-# Snakemake's rate limiter (default 100/1s) wakes the scheduler every timespan, and each wake-up
-# re-evaluates every ready job (params, resources, input sizes). With hundreds of crushes waiting
-# for a core that took 15-30 % of a core in the full run (py-spy: JobScheduler.update_input_sizes).
-# A finished job wakes the scheduler anyway, so a 10 s timespan costs no throughput here.
-max-jobs-per-timespan: 50/10s
+# Snakemake's rate limiter (default 100/1s) is off in effect here: after every scheduling pass
+# it starts a timer that wakes the scheduler again one timespan later, and each finished job
+# starts one more such chain, so with hundreds of finished jobs the scheduler woke tens of times
+# a second and re-read the sizes of every ready job's inputs (py-spy:
+# JobScheduler.update_input_sizes), 58 % of a core beside two crushes in the full run with
+# 50/10s. A day's timespan keeps the chains asleep; a finished job still wakes the scheduler.
+max-jobs-per-timespan: 100000/1d
