@@ -166,19 +166,15 @@ readings:
   # Why a level other than the config's is not its reading, one line each, with the measurement
   # behind it; results/summary.md prints it beside the reading that comes closest to the paper.
   caveats:
-    bond_law:
-      side-brittle: "its sigma_p is not converged in the load step: -27 to -29 % at the last halving (docs/model.md, Bond laws and the load step)"
-      point: "its sigma_p is not converged in the load step: -19 to -25 % at the last halving (docs/model.md, Bond laws and the load step)"
-      point-plastic: "converged in the load step at mu_s = 0 (-0.11 %), less at 0.3 (-0.40 %) (docs/model.md, Bond laws and the load step)"
-    pole:
-      vertex: "one contact point per platen: at mu_s = 0 the pole cell spins at no cost and sigma_p falls to 0.006 sigma_c (results/readings.md, screen)"
-    platen_friction:
-      "0.0": "frictionless platens: 0.91-0.98 of the config's sigma_p under side-plastic (results/readings.md, factor effects)"
-    regime:
-      lmgc90_v2e-5: "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p grows with the platen step (12-21x the spring loading's under side-plastic)"
-      lmgc90_v2e-6: "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step"
-      lmgc90_v2e-7: "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step"
-      lmgc90_v2e-8: "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step (0.08-0.52x the spring loading's under side-plastic)"
+    "bond_law=side-brittle": "its sigma_p is not converged in the load step: -27 to -29 % at the last halving (docs/model.md, Bond laws and the load step)"
+    "bond_law=point": "its sigma_p is not converged in the load step: -19 to -25 % at the last halving (docs/model.md, Bond laws and the load step)"
+    "bond_law=point-plastic": "converged in the load step at mu_s = 0 (-0.11 %), less at 0.3 (-0.40 %) (docs/model.md, Bond laws and the load step)"
+    "pole=vertex": "one contact point per platen: at mu_s = 0 the pole cell spins at no cost and sigma_p falls to 0.006 sigma_c (results/readings.md, screen)"
+    "platen_friction=0.0": "frictionless platens: 0.91-0.98 of the config's sigma_p under side-plastic (results/readings.md, factor effects)"
+    "regime=lmgc90_v2e-5": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p grows with the platen step (12-21x the spring loading's under side-plastic)"
+    "regime=lmgc90_v2e-6": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step"
+    "regime=lmgc90_v2e-7": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step"
+    "regime=lmgc90_v2e-8": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step (0.08-0.52x the spring loading's under side-plastic)"
   # overrides of the crush block for every crush of the study: side-plastic peaks reach 17 sigma_c
   # (results/readings.md), far above the paper reading's censoring load
   crush: {max_stress_ratio: 30.0}

@@ -10,8 +10,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 NAN = np.nan
-CAVEATS = {"bond_law": {"point": "POINT-REASON"}, "pole": {"vertex": "VERTEX-REASON"},
-           "platen_friction": {"0.0": "PF0-REASON"}, "regime": {"lmgc90_v2e-8": "LMGC-REASON"}}
+CAVEATS = {"bond_law=point": "POINT-REASON", "pole=vertex": "VERTEX-REASON", "platen_friction=0.0": "PF0-REASON",
+           "regime=lmgc90_v2e-8": "LMGC-REASON"}
 
 
 def _reading(name, law, pole, pf, regime, q, value, lo, hi, paper, stage="headline"):

@@ -138,13 +138,10 @@ properties:
       crush: {$ref: "#/$defs/crush"}
       screen: {$ref: "#/$defs/reading_set"}
       caveats:
+        # "<factor>=<level>": one line on why that level is not the config's reading
         type: object
-        additionalProperties: false
-        properties:
-          bond_law: {type: object, additionalProperties: {type: string, minLength: 1}}
-          pole: {type: object, additionalProperties: {type: string, minLength: 1}}
-          platen_friction: {type: object, additionalProperties: {type: string, minLength: 1}}
-          regime: {type: object, additionalProperties: {type: string, minLength: 1}}
+        propertyNames: {pattern: "^(bond_law|pole|platen_friction|regime)=.+$"}
+        additionalProperties: {type: string, minLength: 1}
       headline:
         type: object
         additionalProperties: false

@@ -125,21 +125,21 @@ def md_cell(text):
 
 
 def why_not(r):
-    """The one-line reasons a reading is not the config's: one per factor where the two differ."""
+    """The one-line reasons a reading is not the config's: one per factor where the two differ,
+    from config readings.caveats ("<factor>=<level>": reason)."""
     out = []
     for f in ("bond_law", "pole", "platen_friction", "regime"):
         level, ours = r[f], mine[f] if f != "regime" else (mine["regime"] or "")
         if f == "platen_friction":
-            def same(a, b):
-                return bool(np.isclose(float(a), float(b)))
+            same = bool(np.isclose(float(level), float(ours)))
+            text = next((v for k, v in caveats.items() if k.startswith(f + "=")
+                         and np.isclose(float(k.split("=", 1)[1]), float(level))), None)
+            level = f"{float(level):g}"
         else:
-            def same(a, b):
-                return a == b
-        if same(level, ours):
-            continue
-        text = next((v for k, v in caveats.get(f, {}).items() if same(k, level)),
-                    "no reason recorded (config readings.caveats)")
-        out.append(f"{f} {level:g}: {text}" if f == "platen_friction" else f"{f} {level}: {text}")
+            same = level == ours
+            text = caveats.get(f"{f}={level}")
+        if not same:
+            out.append(f"{f} {level}: {text or 'no reason recorded (config readings.caveats)'}")
     return "; ".join(out) if out else "the config's reading"
 
 
