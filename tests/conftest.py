@@ -1,4 +1,5 @@
 """Helpers shared by the test files."""
+import re
 import shutil
 from pathlib import Path
 
@@ -14,3 +15,16 @@ def copy_project(dest):
             shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("*.pyc"))
         else:
             shutil.copy2(src, dest / name)
+
+
+def md_table_rows(text, header):
+    """The rows of the Markdown table whose header line starts with ``header``, as lists of cells
+    (split on unescaped pipes, as Markdown renders them; ``\\|`` inside a cell read back as ``|``)."""
+    lines = text.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith(header))
+    rows = []
+    for line in lines[i + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])])
+    return rows

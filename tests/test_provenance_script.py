@@ -7,6 +7,7 @@ from types import SimpleNamespace
 
 import pandas as pd
 import pytest
+from conftest import md_table_rows
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@t")
@@ -65,17 +66,6 @@ def run(tmp_path, monkeypatch):
     return out.read_text(), dict(old=old, mid=mid, head=head)
 
 
-def _table(text, header):
-    lines = text.splitlines()
-    i = next(k for k, line in enumerate(lines) if line.startswith(header))
-    rows = []
-    for line in lines[i + 2:]:
-        if not line.startswith("|"):
-            break
-        rows.append([c.strip() for c in line.strip()[1:-1].split("|")])
-    return rows
-
-
 def test_build_commit_and_versions(run):
     text, c = run
     assert f"| built at commit | {c['head']} |" in text
@@ -85,7 +75,7 @@ def test_build_commit_and_versions(run):
 
 def test_each_segment_with_its_engine_check(run):
     text, c = run
-    rows = _table(text, "| # | commit | engine as this tree's |")
+    rows = md_table_rows(text, "| # | commit | engine as this tree's |")
     assert [r[1] for r in rows] == [c["old"], c["mid"], f"{c['head']}+dirty", "deadbee"]
     assert rows[0][2] == "no: bcm/solver.py"  # a segment on another engine is named
     assert rows[1][2] == "yes"  # a later docs-only commit keeps the engine
@@ -97,7 +87,7 @@ def test_each_segment_with_its_engine_check(run):
 
 def test_cpu_hours_per_figure_and_the_lever_only_crushes(run):
     text, _ = run
-    rows = {r[0]: r for r in _table(text, "| figure | crushes | CPU h |")}
+    rows = {r[0]: r for r in md_table_rows(text, "| figure | crushes | CPU h |")}
     assert rows["fig6"][1:] == ["3", "1.50"] and rows["fig7"][1:] == ["2", "0.25"]
     assert rows["lever validation, crushes of no figure"][1:] == ["2", "0.75"]
     assert rows["all"][1:] == ["7", "2.50"]

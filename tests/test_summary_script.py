@@ -1,5 +1,4 @@
 """workflow/scripts/summary.py on hand-made tables: what results/summary.md says for known inputs."""
-import re
 import runpy
 from pathlib import Path
 from types import SimpleNamespace
@@ -7,6 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import md_table_rows
 
 REPO = Path(__file__).resolve().parents[1]
 NAN = np.nan
@@ -67,21 +67,8 @@ def summary(tmp_path):
     return out.read_text()
 
 
-def _rows(text, header):
-    """The table rows under the first line starting with `header`, as lists of cells."""
-    lines = text.splitlines()
-    i = next(k for k, line in enumerate(lines) if line.startswith(header))
-    rows = []
-    for line in lines[i + 2:]:
-        if not line.startswith("|"):
-            break
-        # cells split on unescaped pipes only, as Markdown renders them
-        rows.append([c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])])
-    return rows
-
-
 def test_headline_rows_and_verdicts(summary):
-    rows = {r[0]: r for r in _rows(summary, "| quantity | ours | interval | paper |")}
+    rows = {r[0]: r for r in md_table_rows(summary, "| quantity | ours | interval | paper |")}
     r = rows["<sigma_p>/sigma_c at mu_s = 0 (Fig 6)"]
     assert r[1:6] == ["0.75", "[0.7, 0.8]", "0.4", "no: paper below", "9/9 failed"]
     r = rows["Weibull m at lambda = 0 (Fig 7)"]
@@ -91,7 +78,7 @@ def test_headline_rows_and_verdicts(summary):
 
 
 def test_closest_reading_and_why_it_is_not_the_configs(summary):
-    rows = {r[0]: r for r in _rows(summary, "| quantity | paper | this reading")}
+    rows = {r[0]: r for r in md_table_rows(summary, "| quantity | paper | this reading")}
     sp0 = rows["sp_mu0"]
     assert sp0[2] == "0.7 [0.6, 0.8]"
     assert sp0[3] == "point|vertex|pf0|lmgc90_v2e-8 (headline)" and sp0[4] == "0.41 [0.3, 0.5]"
@@ -107,15 +94,15 @@ def test_a_level_without_a_caveat_is_named(tmp_path):
     snakemake, out = _inputs(tmp_path, {"fig6": None, "fig7": None, "fig9": None})
     snakemake.params.caveats = {}
     runpy.run_path(str(REPO / "workflow/scripts/summary.py"), init_globals={"snakemake": snakemake})
-    rows = {r[0]: r for r in _rows(out.read_text(), "| quantity | paper | this reading")}
+    rows = {r[0]: r for r in md_table_rows(out.read_text(), "| quantity | paper | this reading")}
     assert rows["sp_mu0"][5].startswith("bond_law point: no reason recorded (config readings.caveats)")
 
 
 def test_m_of_lambda_and_the_exponents_with_their_intervals(summary):
-    m = _rows(summary, "| λ | N (failed) | m |")
+    m = md_table_rows(summary, "| λ | N (failed) | m |")
     assert [r[0] for r in m] == ["0", "0.4", "0.8"]
     assert m[1] == ["0.4", "30 (30)", "4.5", "[3.5, 6.5]", "2.9", "[2.8, 3]"]
-    b = {r[0]: r for r in _rows(summary, "| fit | points | b |")}
+    b = {r[0]: r for r in md_table_rows(summary, "| fit | points | b |")}
     assert b["lam0.8_all"] == ["lam0.8_all", "6", "0.125", "[0.0625, 0.188]", "0.24"]
     assert b["lam0.8_const_d"][4] == "–"  # the paper gives no b for this fit
 
