@@ -16,10 +16,7 @@ keep-going: false
 # stop with IncompleteFilesException; with this it deletes those outputs and reruns the job
 # (tests/test_faults.py).
 rerun-incomplete: true
-# Snakemake's rate limiter (default 100/1s) is off in effect here: after every scheduling pass
-# it starts a timer that wakes the scheduler again one timespan later, and each finished job
-# starts one more such chain, so with hundreds of finished jobs the scheduler woke tens of times
-# a second and re-read the sizes of every ready job's inputs (py-spy:
-# JobScheduler.update_input_sizes), 58 % of a core beside two crushes in the full run with
-# 50/10s. A day's timespan keeps the chains asleep; a finished job still wakes the scheduler.
-max-jobs-per-timespan: 100000/1d
+# Snakemake's rate limiter wakes its scheduler once per timespan (default 100/1s); each wake-up
+# re-evaluates every ready job. One wake-up every 10 s costs no throughput here, as a finished job
+# wakes the scheduler anyway; workflow/rules/scheduler.smk keeps those wake-ups to one timer.
+max-jobs-per-timespan: 50/10s
