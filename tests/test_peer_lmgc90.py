@@ -128,13 +128,29 @@ def test_crush_spec_maps_the_laws():
     assert spec["scale"] == 1.0 + 1e-6
 
 
-def test_crush_spec_rejects_spring_loading_and_bad_specs():
+def test_crush_spec_maps_spring_loading():
+    """Spring loading: the top platen's x and rotation held, y on bcm's spring (its stiffness,
+    driver speed and platen mass from bcm.brazilian.build)."""
     from bcm.brazilian import CrushParams
     from bcm.tessellation import generate
 
     tess = generate(0.01, n_v=12, lam=0.5, seed=1)
-    with pytest.raises(InputError, match="loading"):
-        driver.crush_spec(tess, CrushParams(loading="spring"))
+    p = CrushParams(loading="spring", load_step=2e-3, mu_s=0.3)
+    spec, k = driver.crush_spec(tess, p)
+    top = spec["bodies"][-1]
+    assert top["drive"] == {"velocity": [0.0, None, 0.0]}
+    assert top["spring"] == dict(dof=2, stiffness=k["stiffness"], driver_velocity=-k["driver_velocity"],
+                                 mass=k["platen_mass"])
+    assert k["stiffness"] * k["driver_velocity"] * k["dt"] == pytest.approx(2e-3 * p.sigma_c * k["d"], rel=1e-12)
+    assert spec["stop"]["max_spring_force"] == pytest.approx(p.max_stress_ratio * p.sigma_c * k["d"], rel=1e-15)
+    assert "spring" not in spec["bodies"][-2]
+
+
+def test_crush_spec_rejects_bad_specs():
+    from bcm.brazilian import CrushParams
+    from bcm.tessellation import generate
+
+    tess = generate(0.01, n_v=12, lam=0.5, seed=1)
     spec, _ = driver.crush_spec(tess, CrushParams(loading="velocity", strain_step=2e-7))
     with pytest.raises(InputError, match="spec.scale"):
         driver.check_spec({**spec, "scale": 1.1})
@@ -161,3 +177,85 @@ def test_twelve_cell_disk_first_step_agrees(lmgc90):
     assert bool(s_l.converged.iloc[0]) and bool(s_b.converged.iloc[0])
     assert s_l.sigma_F.iloc[0] == pytest.approx(s_b.sigma_F.iloc[0], rel=1e-5)
     assert 0.1 < s_b.sigma_F.iloc[0] / 1e7 < 1.0  # the step carries load: not a trivial agreement
+
+
+def test_lmgc90_spring_is_bcms_implicit_spring(lmgc90):
+    """A free body on bcm's spring (nothing in contact): LMGC90's trajectory, with the dof's inverse
+    mass 1/(m + kθ²h²) and the step's force k (x_d(t + θh) - x - θhv) added to Fext
+    (lmgc_side.spring_force), is bcm's implicit θ-method spring step for step, to 1e-10 of the
+    amplitude (measured 9e-13): period 20 steps, 60 steps."""
+    import math
+
+    from bcm.scenes import Control, Material, Scene, SolverSettings
+
+    h, m, n, v = 1e-3, 1.0, 60, -0.1
+    k = m * (2 * math.pi / (20 * h)) ** 2
+    sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    far = sq + [0.0, 10.0]
+    sim = Scene(polygons=[far], material=Material(sigma_c=100.0, mu_s=0.5), solver=SolverSettings(dt=h), density=m,
+                bonds="none", controls={0: Control("spring", dof="y", stiffness=k, driver_velocity=v)}).compile()
+    y_b = []
+    for _ in range(n):
+        sim.step()
+        y_b.append(float(sim.pos[0, 1]))
+    spec = dict(bodies=[dict(vertices=sq.tolist(), color="FIXED", density=m, drive={"velocity": [0.0, 0.0, 0.0]}),
+                        dict(vertices=far.tolist(), color="SPRNG", density=m, drive={"velocity": [0.0, None, 0.0]},
+                             spring=dict(dof=2, stiffness=k, driver_velocity=v, mass=m))],
+                laws={"plate": dict(law="IQS_CLB", fric=0.5)}, see=[dict(cd="SPRNG", an="FIXED", law="plate", alert=1e-3)],
+                dt=h, theta=0.5, steps=n, solver=dict(type="Stored_Delassus_Loops", norm="Quad ", tol=1e-10, relax=1.0,
+                                                      check_every=10, max_sweeps=100))
+    res = driver.run_spec(spec, prefix=lmgc90)
+    y_l = np.array([c[1][1] for c in res["series"]["coor"]])
+    y_b = np.array(y_b)
+    amp = np.max(np.abs(y_b - 10.5))
+    assert amp > 1e-3  # the body travels: not a trivial agreement
+    np.testing.assert_allclose(y_l, y_b, rtol=0, atol=1e-10 * amp)
+
+
+def test_spring_ramp_breaks_in_the_same_step_in_both_codes(lmgc90):
+    """Two bonded cells, B pulled in tension by a spring from a driver (rungs.RAMP_K, RAMP_V): while
+    the bond holds B is at rest in both codes and the side carries the step's spring force
+    k v (t + θh) (to 1e-12 N/m in LMGC90); with B's rotation held both codes' NLGS leave the load on
+    the side's first point, which loses its cohesion in step 168 (load 50.25 N/m, the first above
+    σc L/2 = 50 N/m: rungs.py), in both."""
+    b = rungs.run_bcm_spring_ramp(200)
+    lm = rungs.run_lmgc90_spring_ramp(200, prefix=lmgc90)
+    n = lm["broke_at"]
+    assert n == b["broke_at"] == 167
+    assert rungs.ramp_load(n + 1) > rungs.SIGMA_C * rungs.L / 2 > rungs.ramp_load(n)  # ramp_load: 1-based
+    assert max(abs(x) for x in b["x"][:n]) < 1e-12 and max(abs(x) for x in lm["x"][:n]) < 1e-12
+    loads = np.array([rungs.ramp_load(i + 1) for i in range(n + 1)])
+    np.testing.assert_allclose(lm["spring_force"][: n + 1], loads, rtol=1e-12)
+    np.testing.assert_allclose(-np.asarray(lm["reac"])[: n + 1, 0], loads, rtol=0, atol=1e-12)
+    assert all(lm["converged"][: n + 1])
+
+
+def test_twelve_cell_disk_under_spring_loading(lmgc90):
+    """The 12-cell disk (λ 0.5, seed 1, μs = 0.3) under spring loading, load step 2e-2, Quad 1e-10,
+    plain NLGS. While the disk is rigid, σ_F of step n is the spring force of the step,
+    load_step σc (n - 1/2), in both codes to 1e-7 (measured: 4e-9 in LMGC90, 1e-8 in bcm; the
+    platen and the cells keep velocities of the order of the solvers' tolerance). LMGC90's first
+    points lose their cohesion in step 5 (σ_F 0.09 σc) on a slide status with nothing moving (its
+    shear rule: docs/peers.md), and bcm's point law breaks its first point in step 18 (0.35 σc),
+    in tension."""
+    from bcm.brazilian import CrushParams, crush
+    from bcm.tessellation import generate
+
+    tess = generate(0.01, n_v=12, lam=0.5, seed=1)
+    ls = 2e-2
+    p = CrushParams(sigma_c=1e7, mu_s=0.3, bond_law="point", loading="spring", load_step=ls, tol=1e-10,
+                    max_sweeps=100_000, accel="none", max_steps=20, break_velocity_factor=1e-6)
+    s_l, _ = driver.crush_lmgc90(tess, p, steps=20, prefix=lmgc90)
+    res = crush(tess, p)
+    s_b = res.series
+    first_l = int(np.nonzero(s_l.lost_points.to_numpy() > 0)[0][0])
+    b = res.bonds[res.bonds.break_step >= 0].sort_values("break_step")
+    first_b = int(b.break_step.iloc[0])
+    assert (first_l, first_b) == (4, 17)
+    assert s_l.lost_slide.iloc[first_l] == s_l.lost_points.iloc[first_l] == s_l.lost_at_rest.iloc[first_l]
+    assert b.break_mode.iloc[0] == "tension"
+    n = np.arange(first_l)
+    want = ls * (n + 0.5)
+    np.testing.assert_allclose(s_l.sigma_F.to_numpy()[n] / p.sigma_c, want, rtol=1e-7)
+    np.testing.assert_allclose(s_b.sigma_F.to_numpy()[: first_b] / p.sigma_c, ls * (np.arange(first_b) + 0.5), rtol=1e-7)
+    assert bool(s_l.converged.iloc[: first_l].all()) and bool(s_b.converged.iloc[: first_b].all())

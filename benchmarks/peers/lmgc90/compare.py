@@ -1,7 +1,7 @@
 """bcm beside LMGC90 on the same disks: σp per disk and the cost of both codes, one run.
 
-For each disk (n_v, seed, λ (default 0.8); d 1 cm), μs and platen step (velocity loading, d per step) it
-crushes the disk in LMGC90 (driver.py) and in bcm with the ``point`` law (plain NLGS, the same
+For each disk (n_v, seed, λ (default 0.8); d 1 cm), μs and step (``--loading velocity``: the platen
+step, d; ``--loading spring``: the load step, Δ(F/d)/σc per step while the disk is rigid) it crushes the disk in LMGC90 (driver.py) and in bcm with the ``point`` law (plain NLGS, the same
 tol, sweep cap and check interval; ``break_velocity_factor`` as given, default 1e-6: LMGC90
 has no slip threshold), and writes one row per code and crush:
 
@@ -29,10 +29,12 @@ from bcm.brazilian import CrushParams, crush  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 
-def params_for(mu, step, tol, max_sweeps, max_steps, bvf, order="interleaved"):
-    return CrushParams(sigma_c=1e7, mu_s=mu, bond_law="point", platen_friction=0.3, loading="velocity",
-                       strain_step=step, tol=tol, max_sweeps=max_sweeps, accel="none", max_steps=max_steps,
-                       break_velocity_factor=bvf, order=order)
+def params_for(mu, step, tol, max_sweeps, max_steps, bvf, order="interleaved", loading="velocity"):
+    """``step``: the platen step (d) under velocity loading, the load step (Δ(F/d)/σc) under spring loading."""
+    kw = dict(strain_step=step) if loading == "velocity" else dict(load_step=step)
+    return CrushParams(sigma_c=1e7, mu_s=mu, bond_law="point", platen_friction=0.3, loading=loading,
+                       tol=tol, max_sweeps=max_sweeps, accel="none", max_steps=max_steps,
+                       break_velocity_factor=bvf, order=order, **kw)
 
 
 def row_of(series, summ, code, base, cap):
@@ -77,8 +79,9 @@ def save(where, series, code, base):
     if where is None:
         return
     where.mkdir(parents=True, exist_ok=True)
-    name = f"{code}_nv{base['n_v']}_s{base['seed']}_mu{base['mu_s']:g}_st{base['strain_step']:g}.csv"
-    series[[c for c in ("step", "strain", "sigma_F", "sweeps", "converged", "contacts", "broken", "broken_points",
+    step = f"st{base['strain_step']:g}" if base.get("loading", "velocity") == "velocity" else f"ls{base['load_step']:g}"
+    name = f"{code}_nv{base['n_v']}_s{base['seed']}_mu{base['mu_s']:g}_{step}.csv"
+    series[[c for c in ("step", "strain", "strain_platen", "sigma_F", "sigma_spring", "sweeps", "converged", "contacts", "broken", "broken_points",
                         "lost_points", "lost_noctc", "lost_slide", "lost_unmatched", "rematched_stick")
             if c in series]].to_csv(
         where / name, index=False)
@@ -90,7 +93,9 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--lam", type=float, default=0.8)
     ap.add_argument("--mu", type=float, nargs="+", default=[0.0, 0.3])
-    ap.add_argument("--steps", type=float, nargs="+", default=[2e-7])
+    ap.add_argument("--loading", choices=("velocity", "spring"), default="velocity")
+    ap.add_argument("--steps", type=float, nargs="+", default=None,
+                    help="platen steps, d (velocity; default 2e-7), or load steps, Δ(F/d)/σc (spring; default 2e-3)")
     ap.add_argument("--tol", type=float, default=1e-6)
     ap.add_argument("--max-sweeps", type=int, nargs="+", default=[3000], help="sweep caps (each is a run)")
     ap.add_argument("--max-steps", type=int, default=400)
@@ -110,6 +115,8 @@ def main(argv=None):
     ap.add_argument("--series-dir", type=Path, default=None, help="write each crush's series here")
     ap.add_argument("--csv", type=Path, required=True)
     a = ap.parse_args(argv)
+    if a.steps is None:
+        a.steps = [2e-7] if a.loading == "velocity" else [2e-3]
     rows = []
     prefix = driver.lmgc90_prefix() if "lmgc90" in a.codes else None
     for nv in a.nv:
@@ -118,8 +125,10 @@ def main(argv=None):
             for mu in a.mu:
                 for st, cap in ((st, cap) for st in a.steps for cap in a.max_sweeps):
                     ms = 1 if a.first_step else a.max_steps
-                    p = params_for(mu, st, a.tol, cap, ms, a.bvf, a.bcm_order)
-                    base = dict(n_v=nv, lam=a.lam, seed=seed, mu_s=mu, strain_step=st, tol=a.tol, max_sweeps=cap,
+                    p = params_for(mu, st, a.tol, cap, ms, a.bvf, a.bcm_order, a.loading)
+                    base = dict(n_v=nv, lam=a.lam, seed=seed, mu_s=mu, loading=a.loading,
+                                strain_step=st if a.loading == "velocity" else float("nan"),
+                                load_step=st if a.loading == "spring" else float("nan"), tol=a.tol, max_sweeps=cap,
                                 first_step=a.first_step, scale=a.scale, bvf=a.bvf, stray=a.stray,
                                 bcm_extrapolate=a.bcm_extrapolate if a.bcm_extrapolate is not None else 1.0,
                                 lmgc90_order=a.lmgc90_order, bcm_order=a.bcm_order,

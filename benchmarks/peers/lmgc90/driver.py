@@ -1,7 +1,7 @@
 """Run a bcm crush, or a two-cell scene, in LMGC90 (the paper's engine) as a peer.
 
 From a bcm :class:`~bcm.tessellation.Tessellation` and :class:`~bcm.brazilian.CrushParams`
-(``loading="velocity"``) :func:`crush_spec` writes the LMGC90 2D model as a plain spec that
+(``loading="velocity"`` or ``"spring"``) :func:`crush_spec` writes the LMGC90 2D model as a plain spec that
 ``lmgc_side.py`` turns into a DATBOX and runs under the LMGC90 build's Python (a subprocess:
 that venv holds numpy and pylmgc90 only):
 
@@ -9,9 +9,14 @@ that venv holds numpy and pylmgc90 only):
   computes the mass as ρ π avrd² with avrd = sqrt(area / π), i.e. ρ·area, and the inertia from the
   polygon, as bcm does);
 * the platens: two POLYG rectangles (1.5 d wide, 0.25 d thick) whose faces lie on bcm's platen
-  lines; the bottom one fixed, the top one driven at ``-strain_step · d / dt`` (bcm's velocity
-  loading; LMGC90 moves a driven body by its imposed velocity, so the platen travels
-  ``strain_step · d`` in step 1 as bcm's does);
+  lines; the bottom one fixed, the top one
+  - velocity loading: driven at ``-strain_step · d / dt`` (LMGC90 moves a driven body by its
+    imposed velocity, so the platen travels ``strain_step · d`` in step 1 as bcm's does);
+  - spring loading: x and rotation held, y tied to bcm's driver by bcm's spring (its stiffness,
+    driver speed and platen mass from :func:`bcm.brazilian.build`). LMGC90 has no spring
+    dof; ``lmgc_side.py`` sets the dof's inverse mass to bcm's effective 1/(m + kθ²h²) once and
+    adds each step's spring force to Fext before the free velocity (lmgc_side.spring_force), which
+    is bcm's implicit θ-method spring step for step;
 * between cells IQS_MOHR_DS_CLB with ``cohn = σc``, ``coht = μs σc``, ``stfr = dyfr = μs``
   (the cohesive cone's slope is coht/cohn: mod_tact_behav.f90, get_fric; each PLPLx point
   carries cohn times half the side: mod_nlgs.f90, prep_nlgs, ``get_length``), and IQS_CLB with
@@ -68,8 +73,8 @@ UNMATCHED = {
     "gap term": "LMGC90 adds max(0, g)/h (mod_nlgs.f90, prep_nlgs), bcm max(0, g)/(θh); equal on closed contacts",
     "input precision": "8 significant digits in BODIES.DAT (%14.7E); removed by the 1 + 1e-6 scale",
     "platen geometry": "a POLYG rectangle (PLPLx contacts) instead of bcm's half-plane (one contact per vertex)",
-    "loading='spring'": "not driven: LMGC90 has velocity- or force-driven dofs only (a spring would be an "
-                        "explicit force per step from Python)",
+    "loading='spring'": "bcm's implicit spring, reproduced step for step (lmgc_side.spring_force); the "
+                        "max_stress_ratio stop tests the spring force at the step's end in bcm, at t + θh in LMGC90",
     "post_peak_sweeps": "no post-peak cap in the peer run",
     "contact identity": "LMGC90 finds a contact of the last step by its vertex and segment ids (mod_PLPLx.f90, "
                         "recup_rloc_PLPLx): a bonded side found again under other ids loses its cohesion; "
@@ -161,7 +166,7 @@ def solver_spec(params: CrushParams) -> dict:
 
 def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | None = None,
                record_contacts=(), frictional_pairs=()) -> tuple[dict, dict]:
-    """(spec, constants) of the LMGC90 model of a velocity-driven crush of ``tess``.
+    """(spec, constants) of the LMGC90 model of a crush of ``tess`` (velocity or spring loading).
 
     ``frictional_pairs``: cell pairs (i < j) that share no side but are in contact at step 1 (stray
     vertex contacts within the alert distance, which LMGC90 would make cohesive). Their cells get a
@@ -169,10 +174,7 @@ def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | 
     IQS_MOHR_DS_CLB. Only step 1 hands out cohesion, and a contact that forms later under
     IQS_MOHR_DS_CLB is Coulomb at stfr = dyfr = μs (mod_tact_behav.f90, get_fric), so the colours
     change nothing else."""
-    if params.loading != "velocity":
-        raise InputError("loading must be 'velocity' for the LMGC90 peer (LMGC90 drives a dof by velocity or "
-                         f"force, not by a spring), got {params.loading!r}")
-    _, k = build(tess, params)  # bcm's own constants: dt, d, d0, driver velocity
+    _, k = build(tess, params)  # bcm's own constants: dt, d, d0, driver velocity, stiffness, platen mass
     d, d0, dt = k["d"], k["d0"], k["dt"]
     ytop = float(tess.boundary[:, 1].max())
     ybot = float(tess.boundary[:, 1].min())
@@ -186,8 +188,15 @@ def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | 
               for c in range(tess.n_cells)]
     bodies.append(dict(vertices=[[-w / 2, ybot - th], [w / 2, ybot - th], [w / 2, ybot], [-w / 2, ybot]],
                        color="WALLx", density=rho, drive={"velocity": [0.0, 0.0, 0.0]}))
-    bodies.append(dict(vertices=[[-w / 2, ytop], [w / 2, ytop], [w / 2, ytop + th], [-w / 2, ytop + th]],
-                       color="WALLx", density=rho, drive={"velocity": [0.0, -k["driver_velocity"], 0.0]}))
+    top = dict(vertices=[[-w / 2, ytop], [w / 2, ytop], [w / 2, ytop + th], [-w / 2, ytop + th]],
+               color="WALLx", density=rho, drive={"velocity": [0.0, -k["driver_velocity"], 0.0]})
+    if params.loading == "spring":
+        # bcm's platen: x and rotation fixed, y on the spring (mass platen_mass_ratio x disk mass;
+        # the rectangle's own mass is replaced: lmgc_side.spring_inv_mass)
+        top["drive"] = {"velocity": [0.0, None, 0.0]}
+        top["spring"] = dict(dof=2, stiffness=float(k["stiffness"]), driver_velocity=-float(k["driver_velocity"]),
+                             mass=float(k["platen_mass"]))
+    bodies.append(top)
     sc, mu = float(params.sigma_c), float(params.mu_s)
     laws = {"cohes": dict(law="IQS_MOHR_DS_CLB", cohn=sc, coht=mu * sc, stfr=mu, dyfr=mu),
             "plate": dict(law="IQS_CLB", fric=float(params.platen_friction))}
@@ -203,13 +212,16 @@ def crush_spec(tess, params: CrushParams, *, scale: float = SCALE, steps: int | 
                 law = "fric_" if (a, b) in stray else "cohes"
                 see.append(dict(cd=colour[a], an=colour[b], law=law, alert=alert))
     n = tess.n_cells
-    max_strain_steps = int(math.ceil(params.max_strain / params.strain_step))
+    strain_per_step = params.strain_step if params.loading == "velocity" else k["driver_velocity"] * dt / d
+    max_strain_steps = int(math.ceil(params.max_strain / strain_per_step))
     nsteps = steps if steps is not None else min(params.max_steps, max_strain_steps)
     spec = dict(bodies=bodies, laws=laws, see=see, dt=float(dt), theta=0.5, steps=int(nsteps),
                 solver=solver_spec(params), scale=float(scale), record_contacts=list(record_contacts),
                 stop=dict(platen_bottom=n, platen_top=n + 1, cells=n, d=float(d),
                           stop_fraction=float(params.stop_fraction), fracture_fraction=float(params.fracture_fraction),
-                          max_strain_steps=max_strain_steps, velocity_scale=float(k["driver_velocity"])))
+                          max_strain_steps=max_strain_steps, velocity_scale=float(k["driver_velocity"]),
+                          max_spring_force=(float(params.max_stress_ratio * params.sigma_c * d)
+                                            if params.loading == "spring" else None)))
     return spec, k
 
 
@@ -222,11 +234,12 @@ def lmgc90_series(res: dict, params: CrushParams, k: dict) -> pd.DataFrame:
     f_top = reac[:, 1, 1]
     F = 0.5 * (f_top + f_bot)
     step = np.asarray(s["step"])
-    strain = step * params.strain_step
+    t = np.asarray(s["time"])
+    strain = k["driver_velocity"] * t / d  # the driver's displacement (spring) or the platen's (velocity)
     bonded0 = res["bonded_pairs_step1"]
     df = pd.DataFrame(dict(
         step=step - 1, time=np.asarray(s["time"]), strain=strain, strain_platen=strain, sigma_F=F / d,
-        sigma_top=f_top / d, sigma_bottom=f_bot / d, sigma_contacts=np.nan, sigma_cells=np.nan, sigma_spring=np.nan,
+        sigma_top=f_top / d, sigma_bottom=f_bot / d, sigma_contacts=np.nan, sigma_cells=np.nan,
         broken=bonded0 - np.asarray(s["bonded_pairs"]), broken_points=res["cohesive_law_step1"] - np.asarray(s["cohesive"]),
         components=np.asarray(s["components"]), sweeps=np.asarray(s["sweeps"]), last_change=np.nan,
         error_estimate=np.nan, converged=np.asarray(s["converged"], bool), capped=False,
@@ -246,9 +259,14 @@ def lmgc90_series(res: dict, params: CrushParams, k: dict) -> pd.DataFrame:
         df["lost_unmatched"] = [d.get("not detected", 0) for d in s["lost_now"]]
         # of the contacts that replace them: how many stick (a matched Mstck point that sticks keeps it)
         df["rematched_stick"] = [d.get("stick", 0) for d in s["new_in_lost_pairs"]]
+    df["sigma_spring"] = np.nan
     if "platen_top_y" in s:  # the top platen's node (its centroid, th/2 above its face)
         y0 = res["platen_top_y0"]
         df["strain_platen"] = (y0 - np.asarray(s["platen_top_y"])) / d
+        if params.loading == "spring":  # bcm's sigma_spring: k (driver - platen displacement) at the step's end
+            df["sigma_spring"] = k["stiffness"] * (k["driver_velocity"] * t - (y0 - np.asarray(s["platen_top_y"]))) / d
+    if "spring_force" in s:  # the spring force the step used (at t + θh), pushing down on the disk
+        df["spring_force_step"] = -np.asarray(s["spring_force"])[:, 0]
     return df
 
 
@@ -327,7 +345,9 @@ def main(argv=None):
     ap.add_argument("--mu-s", type=float, default=0.3)
     ap.add_argument("--sigma-c", type=float, default=1e7)
     ap.add_argument("--platen-friction", type=float, default=0.3)
-    ap.add_argument("--strain-step", type=float, default=2e-7)
+    ap.add_argument("--loading", choices=("velocity", "spring"), default="velocity")
+    ap.add_argument("--strain-step", type=float, default=2e-7, help="velocity loading: platen step, d")
+    ap.add_argument("--load-step", type=float, default=2e-3, help="spring loading: Δ(F/d)/σc per step")
     ap.add_argument("--tol", type=float, default=1e-6)
     ap.add_argument("--max-sweeps", type=int, default=3000)
     ap.add_argument("--steps", type=int, default=None)
@@ -340,7 +360,8 @@ def main(argv=None):
     a = ap.parse_args(argv)
     tess = generate(a.d, n_v=a.nv, lam=a.lam, seed=a.seed)
     params = CrushParams(sigma_c=a.sigma_c, mu_s=a.mu_s, bond_law="point", platen_friction=a.platen_friction,
-                         loading="velocity", strain_step=a.strain_step, tol=a.tol, max_sweeps=a.max_sweeps,
+                         loading=a.loading, strain_step=a.strain_step, load_step=a.load_step, tol=a.tol,
+                         max_sweeps=a.max_sweeps,
                          accel="none")
     _, summ = crush_lmgc90(tess, params, a.out, scale=a.scale, steps=a.steps, stray=a.stray, recup_tol=a.recup_tol)
     print(json.dumps({k: v for k, v in summ.items() if k not in ("unmatched", "tessellation", "derived")}, indent=1))

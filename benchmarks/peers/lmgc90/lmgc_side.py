@@ -9,8 +9,11 @@ SI values only:
 
 * ``bodies``: list of ``{"vertices": [[x, y], ...] (absolute, CCW), "color": 5 chars,
   "density": kg/m^3, "drive": null | {"velocity": [vx|null, vy|null, w|null]} |
-  {"force": [fx, fy, torque]}}``; each body is an RBDY2 with one POLYG contactor, its
-  node at the polygon's centroid (computed here in double precision);
+  {"force": [fx, fy, torque]}, "spring": null | {"dof": 1 | 2, "stiffness": N/m^2,
+  "driver_velocity": m/s, "mass": kg/m}}``; each body is an RBDY2 with one POLYG contactor,
+  its node at the polygon's centroid (computed here in double precision). A ``spring`` body
+  has its other two dofs velocity-driven (``drive``) and its ``dof`` (1-based: 1 x, 2 y) tied
+  to a driver by bcm's implicit spring (:func:`spring_force`);
 * ``laws``: ``{name: {"law": "IQS_MOHR_DS_CLB" | "IQS_CLB", params...}}``;
 * ``see``: list of ``{"cd": color, "an": color, "law": name, "alert": m}`` (PLPLx);
 * ``dt``, ``theta``, ``steps``; ``solver``: ``{"type", "norm", "tol", "relax",
@@ -70,6 +73,10 @@ def build_datbox(spec, work):
         body = pre.rigidPolygon(model=mod, material=matcache[rho], center=c, generation_type="full",
                                 vertices=local, color=b["color"])
         drv = b.get("drive")
+        if b.get("spring") and not (drv and "velocity" in drv
+                                     and sum(x is not None for x in drv["velocity"]) == 2
+                                     and drv["velocity"][int(b["spring"]["dof"]) - 1] is None):
+            raise ValueError("a spring body needs its two other dofs velocity-driven and its own free")
         if drv:
             kind, vals = next(iter(drv.items()))
             dofty = {"velocity": "vlocy", "force": "force"}[kind]
@@ -90,6 +97,26 @@ def build_datbox(spec, work):
     datbox = os.path.join(work, "DATBOX")
     os.makedirs(datbox, exist_ok=True)
     pre.writeDatbox(2, mats, mods, bodies, tacts, svs, datbox_path=datbox, gravy=[0.0, 0.0, 0.0])
+
+
+def spring_force(sp, t, x, v, h, theta):
+    """The external force on a spring-driven dof for one step of LMGC90's Moreau integrator that
+    reproduces bcm's implicit spring (bcm/simulation.py, free_velocity).
+
+    bcm solves m (v+ - v) = h k (x_d(t + θh) - x_θ) + P with x_θ = x + θh((1-θ)v + θv+), i.e. a body
+    of mass m + kθ²h² under the explicit force k (x_d(t + θh) - x - θ(1-θ)h v) + its momentum m v.
+    LMGC90 computes Vfree = Vbegin + inv_mass h Fext (mod_RBDY2.f90, comp_free_vlocy_RBDY2) and
+    V = Vfree + inv_mass Ireac (comp_dof_RBDY2). With inv_mass = 1/(m + kθ²h²) on the dof (set once
+    after ComputeMass) the two agree when Fext = k (x_d(t + θh) - x - θ h v): the -kθ²h v absorbs the
+    larger mass's extra momentum. ``x`` is the dof's displacement since t = 0 (Xbeg_, where the
+    driver starts), ``v`` its velocity at the start of the step (Vbeg_), ``t`` the time at the start."""
+    k = float(sp["stiffness"])
+    xd = float(sp["driver_velocity"]) * (t + theta * h)
+    return k * (xd - x - theta * h * v)
+
+
+def spring_inv_mass(sp, h, theta):
+    return 1.0 / (float(sp["mass"]) + float(sp["stiffness"]) * theta * theta * h * h)
 
 
 def status_names(chipy):
@@ -149,6 +176,14 @@ def run(spec, work):
     chipy.Integrator_InitTheta(float(spec["theta"]))
     chipy.ReadDatbox(deformable=False)
     chipy.ComputeMass()
+    theta = float(spec["theta"])
+    # spring-driven dofs: the mass of bcm's implicit spring on the dof (the other two are
+    # velocity-driven, and ComputeMass left their inv_mass 0: comp_mass_one_body)
+    springs = [(i + 1, b["spring"]) for i, b in enumerate(spec["bodies"]) if b.get("spring")]
+    for ib, sp in springs:
+        inv = np.zeros(3)
+        inv[int(sp["dof"]) - 1] = spring_inv_mass(sp, dt, theta)
+        chipy.RBDY2_PutBodyInvMass(ib, inv)
     codes = status_names(chipy)
     mstck = [k for k, v in codes.items() if v == "Mstck"]
     mstck = mstck[0] if mstck else None
@@ -172,7 +207,20 @@ def run(spec, work):
     peak, split_seen = -np.inf, False
     for step in range(1, int(spec["steps"]) + 1):
         chipy.IncrementStep()
-        chipy.ComputeFext()
+        chipy.ComputeFext()  # zeroes Fext, adds gravity and force-driven dofs (comp_Fext_RBDY2)
+        fsp = []
+        for ib, sp in springs:
+            # 'Fext_' adds to the Fext just computed (mod_RBDY2.f90, put_vector_RBDY2), which
+            # ComputeFreeVelocity then uses (comp_free_vlocy_RBDY2); Xbeg_ and Vbeg_ are the
+            # state at the start of this step (IncrementStep copies nothing over them)
+            j = int(sp["dof"]) - 1
+            f = np.zeros(3)
+            f[j] = spring_force(sp, (step - 1) * dt, float(chipy.RBDY2_GetBodyVector("Xbeg_", ib)[j]),
+                                float(chipy.RBDY2_GetBodyVector("Vbeg_", ib)[j]), dt, theta)
+            chipy.RBDY2_PutBodyVector("Fext_", ib, f)
+            fsp.append(float(f[j]))
+        if springs:  # per step, the force of each spring in the step (N/m, the dof's sign)
+            series.setdefault("spring_force", []).append(fsp)
         chipy.ComputeBulk()
         chipy.ComputeFreeVelocity()
         chipy.SelectProxTactors()
@@ -280,6 +328,9 @@ def run(spec, work):
             if split and sig < stop["stop_fraction"] * peak:
                 break
             if step >= stop["max_strain_steps"]:
+                break
+            # bcm's spring mode gives up once the spring force exceeds max_stress_ratio σc d
+            if springs and stop.get("max_spring_force") and -fsp[0] > stop["max_spring_force"]:
                 break
     with open(os.path.join(work, "result.json"), "w") as f:
         json.dump(dict(series=series, status_codes={str(k): v for k, v in codes.items()},

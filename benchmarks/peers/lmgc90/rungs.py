@@ -113,3 +113,64 @@ def run_lmgc90(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, pr
                 cohesive_after_step1=first, moved=float(np.linalg.norm(coor[-1, 1, :2] - c0)),
                 contacts=res["contacts_dump"].get(1), dumps=res["contacts_dump"], load=fs * factor, break_load=fs,
                 sweeps=list(s["sweeps"]), converged=list(s["converged"]), wall=res["wall"])
+
+
+# The tension rung under spring loading: B (right of A) pulled along +x by a spring from a driver
+# moving at RAMP_V; B's y and rotation held (bcm's spring control clamps the other dofs). While
+# the bond holds B is at rest and the side carries the spring force of the step, k v (t + θh),
+# which grows by k v h = 0.3 N/m (0.3 % of σc L) per step. With B's rotation held the split of the
+# load between the side's two points is indeterminate: both codes' NLGS leave it all on the point
+# they visit first, which reaches -σc L/2 at a load of σc L/2 and loses its cohesion there (bcm's
+# point law and LMGC90 alike break a point that sits at -f_c): step 168, load 50.25 N/m.
+RAMP_K, RAMP_V = 1e4, 0.03  # N/m², m/s
+
+
+def ramp_load(n: int) -> float:
+    """The spring force of step n (1-based) while B is at rest: k v (t_{n-1} + θh), θ = 0.5."""
+    return RAMP_K * RAMP_V * (n - 0.5) * DT
+
+
+def run_bcm_spring_ramp(steps: int, *, mu: float = 0.5, break_velocity: float = 1e-9):
+    from bcm.scenes import Control, Material, Scene, SolverSettings
+
+    sim = Scene(
+        polygons=[SQ, SQ + (1.0, 0.0)],
+        material=Material(sigma_c=SIGMA_C, mu_s=mu, bond_law="point"),
+        solver=SolverSettings(dt=DT, tol=1e-10, max_sweeps=20000, break_velocity=break_velocity),
+        density=DENSITY, bonds="shared",
+        controls={0: Control("fixed"), 1: Control("spring", dof="x", stiffness=RAMP_K, driver_velocity=RAMP_V)},
+    ).compile()
+    x0 = float(sim.pos[1, 0])
+    broke, xs = -1, []
+    for n in range(steps):
+        sim.step()
+        xs.append(float(sim.pos[1, 0]) - x0)
+        if not np.all(sim.bond_intact):
+            broke = n
+            break
+    return dict(broke_at=broke, x=xs)
+
+
+def run_lmgc90_spring_ramp(steps: int, *, mu: float = 0.5, prefix=None):
+    from driver import run_spec  # noqa: F401 (imported with this directory on sys.path)
+
+    b = SQ + (1.0, 0.0)
+    spec = dict(
+        bodies=[dict(vertices=SQ.tolist(), color="CELLx", density=DENSITY, drive={"velocity": [0.0, 0.0, 0.0]}),
+                dict(vertices=b.tolist(), color="CELLx", density=DENSITY, drive={"velocity": [None, 0.0, 0.0]},
+                     spring=dict(dof=1, stiffness=RAMP_K, driver_velocity=RAMP_V, mass=DENSITY * L * L))],
+        laws={"cohes": dict(law="IQS_MOHR_DS_CLB", cohn=SIGMA_C, coht=mu * SIGMA_C, stfr=mu, dyfr=mu)},
+        see=[dict(cd="CELLx", an="CELLx", law="cohes", alert=0.05)],
+        dt=DT, theta=0.5, steps=int(steps), scale=1.0,
+        solver=dict(type="Stored_Delassus_Loops", norm="Quad ", tol=1e-10, relax=1.0, check_every=10,
+                    max_sweeps=20000),
+        stop=None,
+    )
+    res = run_spec(spec, prefix=prefix)
+    s = res["series"]
+    coh = np.asarray(s["cohesive"])
+    lost = np.nonzero(coh < 2)[0]
+    coor = np.asarray(s["coor"])
+    return dict(broke_at=int(lost[0]) if len(lost) else -1, x=list(coor[:, 1, 0] - 1.5),
+                reac=[r[1] for r in s["reac"]], spring_force=[f[0] for f in s["spring_force"]],
+                converged=list(s["converged"]), wall=res["wall"])
