@@ -3,7 +3,8 @@
 # outside the project), then crushes the same disks in LMGC90 and in bcm (`point` law, plain NLGS,
 # the same tolerance and sweep cap) and writes results/peers/lmgc90.md, the disk and speed table
 # results/tables/peer_lmgc90.csv, the first step solved to convergence
-# results/tables/peer_lmgc90_first_step.csv and the overlay of σ_F(ε) of both codes on one disk.
+# results/tables/peer_lmgc90_first_step.csv, the overlay of σ_F(ε) of both codes on one disk, and the
+# spring-loading table results/tables/peer_lmgc90_spring.csv.
 # Timings depend on the machine and on what else runs: one job, both codes in it.
 
 PEER_DIR = "benchmarks/peers/lmgc90"
@@ -12,6 +13,7 @@ PEER_DIR = "benchmarks/peers/lmgc90"
 rule peers:
     input:
         "results/peers/lmgc90.md",
+        "results/tables/peer_lmgc90_spring.csv",
 
 
 rule peer_lmgc90_build:
@@ -80,6 +82,33 @@ rule peer_lmgc90_compare:
         "nice python {input.compare} {params.order} --csv {output.order} && "
         "nice python {input.compare} {params.recup} --csv {output.recup} && "
         "nice python {input.compare} {params.noscale_crush} --csv {output.noscale_crush}"
+        ") > {log} 2>&1"
+
+
+rule peer_lmgc90_spring:
+    # spring loading (bcm's production mode) on the n_v = 100 disks, docs/peers.md "Spring loading"
+    input:
+        prefix="results/peers/lmgc90_prefix.txt",
+        driver=f"{PEER_DIR}/driver.py",
+        side=f"{PEER_DIR}/lmgc_side.py",
+        compare=f"{PEER_DIR}/compare.py",
+    output:
+        disks="results/tables/peer_lmgc90_spring.csv",
+        recup="results/tables/peer_lmgc90_spring_recup_position.csv",
+    log:
+        "results/logs/peer_lmgc90_spring.log",
+    conda:
+        "../envs/bcm.yaml"
+    threads: 1
+    params:
+        disks="--loading spring --nv 100 --seeds 1 2 --mu 0 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
+        "--max-steps 3000 --stray frictional --bcm-extrapolate 0 --codes lmgc90 bcm bcm_default",
+        recup="--loading spring --nv 100 --seeds 1 2 --mu 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
+        "--max-steps 3000 --stray frictional --lmgc90-recup-tol 1e-8 --codes lmgc90",
+    shell:
+        "export LMGC90_PREFIX=$(cat {input.prefix}); ("
+        "nice python {input.compare} {params.disks} --csv {output.disks} && "
+        "nice python {input.compare} {params.recup} --csv {output.recup}"
         ") > {log} 2>&1"
 
 

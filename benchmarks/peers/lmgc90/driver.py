@@ -235,7 +235,8 @@ def lmgc90_series(res: dict, params: CrushParams, k: dict) -> pd.DataFrame:
     F = 0.5 * (f_top + f_bot)
     step = np.asarray(s["step"])
     t = np.asarray(s["time"])
-    strain = k["driver_velocity"] * t / d  # the driver's displacement (spring) or the platen's (velocity)
+    # the platen's imposed displacement (velocity) or the driver's (spring), as bcm's series
+    strain = step * params.strain_step if params.loading == "velocity" else k["driver_velocity"] * t / d
     bonded0 = res["bonded_pairs_step1"]
     df = pd.DataFrame(dict(
         step=step - 1, time=np.asarray(s["time"]), strain=strain, strain_platen=strain, sigma_F=F / d,

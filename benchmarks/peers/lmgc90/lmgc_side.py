@@ -330,7 +330,7 @@ def run(spec, work):
             if step >= stop["max_strain_steps"]:
                 break
             # bcm's spring mode gives up once the spring force exceeds max_stress_ratio σc d
-            if springs and stop.get("max_spring_force") and -fsp[0] > stop["max_spring_force"]:
+            if springs and stop.get("max_spring_force") and abs(fsp[0]) > stop["max_spring_force"]:
                 break
     with open(os.path.join(work, "result.json"), "w") as f:
         json.dump(dict(series=series, status_codes={str(k): v for k, v in codes.items()},
