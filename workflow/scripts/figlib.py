@@ -31,6 +31,11 @@ PAPER = {  # the paper's headline values (Nguyen et al. 2015)
 }
 
 
+def md_cell(text):
+    """``text`` for a Markdown table cell: a reading's name holds pipes, which would split the cell."""
+    return str(text).replace("|", "\\|")
+
+
 def cell_polygons(cell, x, y, scale=1e3):
     """Cell outlines from the long (cell, x, y) vertex table, scaled (default m -> mm)."""
     cell, x, y = np.asarray(cell), np.asarray(x), np.asarray(y)

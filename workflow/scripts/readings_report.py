@@ -133,8 +133,7 @@ def wide(stage, quantities):
     out.append("| " + " | ".join(paper) + " |")
     for name, g in t.groupby("reading", sort=True):  # by name: a law's readings together
         g = g.set_index("quantity")
-        label = name.replace("|", "\\|")  # a reading's name holds pipes: escaped, or they split the cell
-        out.append(f"| {label} | " + " | ".join(cell(g.loc[q], q) if q in g.index else "–" for q in quantities) + " |")
+        out.append(f"| {figlib.md_cell(name)} | " + " | ".join(cell(g.loc[q], q) if q in g.index else "–" for q in quantities) + " |")
     return out
 
 
@@ -179,7 +178,7 @@ lines += ["", "## The peak step", "",
           "quasi-static peak (docs/peers.md).", "",
           "| reading | stage | runs | peak step, median [range] | peak step at the sweep cap |", "|---|---|---|---|---|"]
 for (name, stage), g in df.drop_duplicates(["run", "reading", "stage"]).groupby(["reading", "stage"], sort=True):
-    lines.append(f"| {name.replace('|', chr(92) + '|')} | {stage} | {len(g)} | {g.peak_step_1.median():g} "
+    lines.append(f"| {figlib.md_cell(name)} | {stage} | {len(g)} | {g.peak_step_1.median():g} "
                  f"[{int(g.peak_step_1.min())}, {int(g.peak_step_1.max())}] | {int(g.peak_at_cap.sum())}/{len(g)} |")
 # the fracture definition: runs whose fragments carried the peak again after the split
 lines += ["", "## Failure definition", "",

@@ -119,11 +119,6 @@ rd_path = snakemake.params.readings
 caveats = snakemake.params.caveats
 
 
-def md_cell(text):
-    """A table cell: a reading's name holds pipes, which would split the cell unescaped."""
-    return str(text).replace("|", "\\|")
-
-
 def why_not(r):
     """The one-line reasons a reading is not the config's: one per factor where the two differ,
     from config readings.caveats ("<factor>=<level>": reason)."""
@@ -166,7 +161,7 @@ if os.path.exists(rd_path) and os.path.getsize(rd_path) > 0:
             own = g[is_mine.loc[g.index]]
         best = g.loc[(np.log(g.value / paper)).abs().idxmin()]
         fmt = lambda r: f"{r.value:.3g}" + (f" [{r.lo:.3g}, {r.hi:.3g}]" if np.isfinite(r.lo) else "")  # noqa: E731
-        lines.append(f"| {q} | {paper:g} | {fmt(own.iloc[0]) if len(own) else '–'} | {md_cell(best.reading)} ({best.stage}) | "
+        lines.append(f"| {q} | {paper:g} | {fmt(own.iloc[0]) if len(own) else '–'} | {figlib.md_cell(best.reading)} ({best.stage}) | "
                      f"{fmt(best)} | {why_not(best)} |")
 else:
     lines += ["", "The other readings are measured by `snakemake -c2 readings`; rerun the summary after it."]
