@@ -93,6 +93,9 @@ fig6:
   # "Speed levers"; results/tables/lever_<fig>.csv, results/levers.md). Here only at mu_s <= 0.3:
   # at 0.6 the same lever moved the mean by -12 % [-19, -5] on these 9 disks (the peaks there
   # depend on the load path; results/tables/bench_lever_stats_fig6_mu0.6_summary.csv).
+  # Not adopted: on the 9 disks it moves the mean at mu_s = 0.3 by -1.18 % (-0.05 of its
+  # half-interval; worst disk 2.96 %), past the 1 % of the contract; at 0, 0.1 and 0.2 it passes
+  # (results/tables/lever_fig6.csv). Fig 6 keeps the crush settings above at every mu_s.
   lever:
     crush: {tol: 3.0e-7, max_sweeps: 10000}
     mu_s: [0.0, 0.1, 0.2, 0.3]
