@@ -11,6 +11,12 @@ ROOT = Path(__file__).resolve().parents[1]
 FAKE_SNAKEMAKE = """#!/usr/bin/env bash
 echo "args: $*"
 echo "Finished jobid: 1 (Rule: tessellate)"
+if [ -n "${FAKE_SLEEP:-}" ]; then
+  # a long job: on SIGTERM finish the one in flight (unless told to ignore it) and exit 1
+  [ -n "${FAKE_IGNORE_TERM:-}" ] && trap '' TERM || trap 'echo "Finished jobid: 3 (Rule: crush)"; exit 1' TERM
+  touch "$FAKE_SLEEP"
+  for _ in $(seq 600); do sleep 0.1; done
+fi
 echo "Finished jobid: 2 (Rule: crush)"
 exit "${FAKE_RC:-0}"
 """
@@ -83,3 +89,30 @@ def test_no_cache_named_is_an_early_error(tree):
     assert out.returncode != 0
     assert "SNAKEMAKE_OUTPUT_CACHE" in out.stderr
     assert "args:" not in out.stdout
+
+
+@pytest.mark.parametrize("ignore_term, rc, jobs", [(False, "1", "2"), (True, "137", "1")])
+def test_a_stopped_segment_still_writes_its_line(tree, tmp_path, ignore_term, rc, jobs):
+    """SIGTERM to segment.sh: Snakemake gets it, finishes what it can and exits; the line is
+    written with its exit code and the signal. A Snakemake that ignores SIGTERM is killed
+    after the grace period (1 s here), and the line is still written."""
+    import signal
+    import time
+
+    work, env, commit = tree
+    started = tmp_path / "started"
+    env = dict(env, FAKE_SLEEP=str(started), BCM_STOP_GRACE="1")
+    if ignore_term:
+        env["FAKE_IGNORE_TERM"] = "1"
+    proc = subprocess.Popen(["bash", str(work / "workflow" / "segment.sh"), "fig9"], cwd=work, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    while not started.exists():
+        assert time.monotonic() < deadline and proc.poll() is None, "the stand-in never started"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=30)
+    assert str(proc.returncode) == rc
+    segments = Path(env["SNAKEMAKE_OUTPUT_CACHE"]).parent / "segments.tsv"
+    row = segments.read_text().splitlines()[1].split("\t")
+    assert row[0] == commit and row[4:] == [rc, jobs, "fig9 (stopped by SIGTERM)"]
