@@ -3,8 +3,8 @@
 
 N = ρ g (the upper unit block's weight per unit depth), L = 1 m. The pull acts at the upper
 block's centroid, so the side's two normal forces differ but their sum stays N, and the side's
-shear bound is μs (f1n + f2n + σc L). Tipping needs a pull near N (the block's half width times
-N over its half height), and the lower block slides on the floor only above μ·2N: both far above
+shear bound is μs (f1n + f2n + σc L). Tipping needs a pull of at least N (the block's half width
+times N over its half height), and the lower block slides on the floor only above μ·2N: both far above
 the bond's bound, so the bond's shear failure is the first event. 3 % either side of the bound.
 """
 import re
@@ -20,10 +20,14 @@ from bcm.simulation import run_scene
 DOC = Path(__file__).resolve().parents[1] / "docs" / "scenes.md"
 
 
-def doc_scene():
+def doc_yaml():
     blocks = re.findall(r"```yaml\n(.*?)```", DOC.read_text(), flags=re.S)
     assert len(blocks) == 1, "docs/scenes.md holds one YAML scene"
-    return yaml.safe_load(blocks[0])
+    return blocks[0]
+
+
+def doc_scene():
+    return yaml.safe_load(doc_yaml())
 
 
 def bound(d):
@@ -33,9 +37,10 @@ def bound(d):
 
 def test_doc_scene_file_loads_and_rests(tmp_path):
     path = tmp_path / "scene.yaml"
-    path.write_text(re.findall(r"```yaml\n(.*?)```", DOC.read_text(), flags=re.S)[0])
-    sim = load_scene(path).compile()
-    series, bodies, bonds, _ = run_scene(sim, load_scene(path).steps)
+    path.write_text(doc_yaml())
+    scene = load_scene(path)
+    sim = scene.compile()
+    _, bodies, bonds, _ = run_scene(sim, scene.steps)
     assert len(bonds) == 1 and bool(bonds.intact.iloc[0])
     v = bodies.loc[bodies.kind == "polygon", ["vx", "vy", "omega"]].to_numpy()
     assert np.max(np.abs(v)) < 1e-9, v
