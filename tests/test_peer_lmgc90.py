@@ -51,7 +51,7 @@ def test_bcm_point_law_breaks_at_the_analytic_load(name):
     assert broke["broke_at"] == 0, broke
 
 
-def bracket_lmgc90(prefix, name, load_factor):
+def assert_lmgc90_holds_then_breaks(prefix, name, load_factor):
     """LMGC90 holds at 0.999 x and breaks in the first 10 steps at 1.001 x ``load_factor`` x the analytic load."""
     held = rungs.run_lmgc90(name, HOLD * load_factor, prefix=prefix)
     assert held["cohesive_after_step1"] == 2, f"expected both PLPLx points of the side cohesive after step 1: {held}"
@@ -63,7 +63,8 @@ def bracket_lmgc90(prefix, name, load_factor):
 
 
 def test_lmgc90_tension_breaks_at_sigma_c_L(lmgc90):
-    bracket_lmgc90(lmgc90, "tension", 1.0)
+    """Pure tension: LMGC90 holds at 0.999 σc L and breaks at 1.001 σc L, the analytic load."""
+    assert_lmgc90_holds_then_breaks(lmgc90, "tension", 1.0)
 
 
 def test_lmgc90_shear_breaks_when_the_first_point_reaches_its_cone(lmgc90):
@@ -73,7 +74,7 @@ def test_lmgc90_shear_breaks_when_the_first_point_reaches_its_cone(lmgc90):
     t_l = rungs.lmgc90_shear_load("shear")
     ts = rungs.rung("shear")[2]
     assert t_l / ts == pytest.approx(2 / 3, rel=1e-12)
-    bracket_lmgc90(lmgc90, "shear", t_l / ts)
+    assert_lmgc90_holds_then_breaks(lmgc90, "shear", t_l / ts)
 
 
 @pytest.mark.parametrize("name", ["off_centre", "tipping", "shear"])
