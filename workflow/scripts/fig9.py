@@ -21,15 +21,18 @@ P = figlib.fig9_points(df, st["ci"])
 FITS = figlib.fig9_fits(P, st)
 
 fig, ax = plt.subplots(1, 2, figsize=(11, 4.3))
-styles = {"const_d": ("o", "tab:green", "constant d, varying $d_0$"), "const_d0": ("s", "tab:red", "constant $d_0$, varying d")}
-for s, (mk, col, lab) in styles.items():
+# the two series meet at equal n_v (scaled copies of one disk give the same sigma_p/sigma_c): their
+# k/n labels go above (constant d) and below (constant d0) the point so they do not overlap
+styles = {"const_d": ("o", "tab:green", "constant d, varying $d_0$", (3, 3)),
+          "const_d0": ("s", "tab:red", "constant $d_0$, varying d", (3, -10))}
+for s, (mk, col, lab, offset) in styles.items():
     q = P[(P.series == s) & (P.lam == 0.8)]
     for full in (True, False):
         qq = q[q.n_failed == q.n] if full else q[q.n_failed < q.n]
         ax[0].errorbar(qq.n_v, qq["mean"], yerr=qq["std"], fmt=mk, color=col, mfc=col if full else "none", capsize=3,
                        label=lab if full else None)
     for _, r in q[q.n_failed < q.n].iterrows():
-        ax[0].annotate(f"{r.n_failed}/{r.n}", (r.n_v, r["mean"] if np.isfinite(r["mean"]) else 1), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax[0].annotate(f"{r.n_failed}/{r.n}", (r.n_v, r["mean"] if np.isfinite(r["mean"]) else 1), fontsize=7, xytext=offset, textcoords="offset points")
 res = FITS["lam0.8_all"]
 nv = np.geomspace(P.n_v.min(), P.n_v.max(), 50)
 if np.isfinite(res["b"]):
@@ -44,7 +47,10 @@ for lam, mk, col in ((0.8, "o", "tab:blue"), (0.0, "D", "tab:orange")):
     q = P[(P.series == "const_d") & (P.lam == lam)]
     if not len(q):
         continue
-    ax[1].errorbar(q.n_v, q["mean"], yerr=q["std"], fmt=mk, color=col, capsize=3, label=rf"$\lambda$ = {lam:g}")
+    for full in (True, False):
+        qq = q[q.n_failed == q.n] if full else q[q.n_failed < q.n]
+        ax[1].errorbar(qq.n_v, qq["mean"], yerr=qq["std"], fmt=mk, color=col, mfc=col if full else "none", capsize=3,
+                       label=rf"$\lambda$ = {lam:g}" if full else None)
     r = FITS[f"lam{lam:g}_const_d_b"]
     if np.isfinite(r["b"]):
         ax[1].plot(nv, r["A"] * nv ** -r["b"], "-", color=col, label=rf"$b$ = {r['b']:.2f} [{r['b_lo']:.2f}, {r['b_hi']:.2f}]")
@@ -53,6 +59,9 @@ ax[1].set_yscale("log")
 ax[1].set_xlabel("$n_v$")
 ax[1].set_title(r"(b) constant d: $\lambda$ = 0 vs 0.8", fontsize=10)
 ax[1].legend(fontsize=7)
+for a in ax:
+    figlib.plain_log_ticks(a.xaxis)
+    figlib.plain_log_ticks(a.yaxis)
 fig.tight_layout()
 figlib.save(fig, snakemake)
 F = pd.DataFrame([dict(fit=name, **res) for name, res in FITS.items()])

@@ -48,6 +48,15 @@ def style():
                          "legend.frameon": False, "pdf.fonttype": 42})
 
 
+def plain_log_ticks(axis):
+    """A log axis ticked at 1, 2 and 5 × 10^k and labelled as plain numbers (2, not 2×10⁰)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def save(fig, snakemake):
     fig.savefig(snakemake.output.png, bbox_inches="tight")
     fig.savefig(snakemake.output.pdf, bbox_inches="tight")
