@@ -136,6 +136,10 @@ fig9:
     d: [0.004, 0.005, 0.006, 0.008, 0.010, 0.012, 0.014, 0.016]
     lam: [0.8]
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
+  # Not adopted: on all 11 disks of each (d, d0, lambda) it moves the exponents b by at most 0.04
+  # of their half-intervals but four of the 24 means by more than 1 % (-2.77 % at lambda 0,
+  # n_v 251; -1.01 to -1.18 % at three others; results/tables/lever_fig9.csv), at 0.31-0.74x
+  # the CPU. Fig 9 keeps the crush settings above.
   lever:   # see fig6.lever; validated on all 11 disks of each (d, d0, lambda)
     crush: {tol: 3.0e-7, max_sweeps: 10000}
     adopted: false
