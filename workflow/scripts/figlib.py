@@ -49,10 +49,16 @@ def style():
 
 
 def plain_log_ticks(axis):
-    """A log axis ticked at 1, 2 and 5 × 10^k and labelled as plain numbers (2, not 2×10⁰)."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    """A log axis ticked at 1, 2 and 5 × 10^k and labelled as plain numbers (2, not 2×10⁰); where
+    its view holds fewer than two of those (a narrow range), at evenly spaced round values. Call
+    it after the data are drawn: it reads the axis's view interval."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
-    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    lo, hi = sorted(axis.get_view_interval())
+    k = np.arange(np.floor(np.log10(lo)), np.ceil(np.log10(hi)) + 1)
+    ticks = np.outer(10.0 ** k, [1.0, 2.0, 5.0]).ravel()
+    wide = np.count_nonzero((ticks >= lo) & (ticks <= hi)) >= 2
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)) if wide else MaxNLocator(nbins=4))
     axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     axis.set_minor_formatter(NullFormatter())
 
