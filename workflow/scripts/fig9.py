@@ -20,6 +20,16 @@ df = pd.read_parquet(snakemake.input.data)
 P = figlib.fig9_points(df, st["ci"])
 FITS = figlib.fig9_fits(P, st)
 
+
+
+def draw_points(a, q, mk, col, label):
+    """Mean ± s.d. per point: filled where every disk failed, open where some held (censored)."""
+    for full in (True, False):
+        qq = q[q.n_failed == q.n] if full else q[q.n_failed < q.n]
+        a.errorbar(qq.n_v, qq["mean"], yerr=qq["std"], fmt=mk, color=col, mfc=col if full else "none", capsize=3,
+                   label=label if full else None)
+
+
 fig, ax = plt.subplots(1, 2, figsize=(11, 4.3))
 # the two series meet at equal n_v (scaled copies of one disk give the same sigma_p/sigma_c): their
 # k/n labels go above (constant d) and below (constant d0) the point so they do not overlap
@@ -27,10 +37,7 @@ styles = {"const_d": ("o", "tab:green", "constant d, varying $d_0$", (3, 3)),
           "const_d0": ("s", "tab:red", "constant $d_0$, varying d", (3, -10))}
 for s, (mk, col, lab, offset) in styles.items():
     q = P[(P.series == s) & (P.lam == 0.8)]
-    for full in (True, False):
-        qq = q[q.n_failed == q.n] if full else q[q.n_failed < q.n]
-        ax[0].errorbar(qq.n_v, qq["mean"], yerr=qq["std"], fmt=mk, color=col, mfc=col if full else "none", capsize=3,
-                       label=lab if full else None)
+    draw_points(ax[0], q, mk, col, lab)
     for _, r in q[q.n_failed < q.n].iterrows():
         ax[0].annotate(f"{r.n_failed}/{r.n}", (r.n_v, r["mean"] if np.isfinite(r["mean"]) else 1), fontsize=7, xytext=offset, textcoords="offset points")
 res = FITS["lam0.8_all"]
@@ -47,10 +54,7 @@ for lam, mk, col in ((0.8, "o", "tab:blue"), (0.0, "D", "tab:orange")):
     q = P[(P.series == "const_d") & (P.lam == lam)]
     if not len(q):
         continue
-    for full in (True, False):
-        qq = q[q.n_failed == q.n] if full else q[q.n_failed < q.n]
-        ax[1].errorbar(qq.n_v, qq["mean"], yerr=qq["std"], fmt=mk, color=col, mfc=col if full else "none", capsize=3,
-                       label=rf"$\lambda$ = {lam:g}" if full else None)
+    draw_points(ax[1], q, mk, col, rf"$\lambda$ = {lam:g}")
     r = FITS[f"lam{lam:g}_const_d_b"]
     if np.isfinite(r["b"]):
         ax[1].plot(nv, r["A"] * nv ** -r["b"], "-", color=col, label=rf"$b$ = {r['b']:.2f} [{r['b_lo']:.2f}, {r['b_hi']:.2f}]")
