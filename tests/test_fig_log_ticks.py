@@ -32,7 +32,6 @@ def test_log_axis_labels_are_plain_numbers_at_1_2_5():
     plt.close(fig)
 
 
-
 def test_a_narrow_log_axis_gets_evenly_spaced_plain_labels():
     fig, ax = plt.subplots()
     ax.set_yscale("log")

@@ -21,7 +21,6 @@ P = figlib.fig9_points(df, st["ci"])
 FITS = figlib.fig9_fits(P, st)
 
 
-
 def draw_points(a, q, mk, col, label):
     """Mean ± s.d. per point: filled where every disk failed, open where some held (censored)."""
     for full in (True, False):
