@@ -165,7 +165,7 @@ CRUSH_SOLVER = dataclasses.replace(SCENE_SOLVER, tol=1e-7, max_sweeps=400_000, a
 
 # ---------------------------------------------------------------- the tables
 
-BOND_LAWS = ("side-plastic", "side-brittle", "point", "point-plastic")
+BOND_LAWS = ("side-plastic", "side-brittle", "point", "point-plastic", "lmgc90")
 
 MATERIAL = {
     "sigma_c": Spec("tensile strength sigma_c of a bonded side, Pa", lo=0.0, lo_open=True),
@@ -174,7 +174,9 @@ MATERIAL = {
                      "opens or slides), 'side-brittle' (a side breaks in the step a point reaches the tensile "
                      "threshold or the side the shear threshold), 'point' (LMGC90's IQS_MOHR_DS_CLB: each end "
                      "point its own cohesive Coulomb contact), 'point-plastic' (as 'point', a critical point "
-                     "holding until it opens or slides); see bcm.simulation", choices=BOND_LAWS),
+                     "holding until it opens or slides), 'lmgc90' (as 'point', with LMGC90's status rule: a point "
+                     "loses its cohesion when its end-of-step status is not stick); see bcm.simulation",
+                     choices=BOND_LAWS),
 }
 
 SOLVER = {

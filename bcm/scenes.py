@@ -83,7 +83,7 @@ class Wall:
     mass: float | None = None
 
 
-POINT_LAWS = ("point", "point-plastic")  # a side is two one-point bond units
+POINT_LAWS = ("point", "point-plastic", "lmgc90")  # a side is two one-point bond units
 
 
 @dataclass

@@ -47,6 +47,21 @@ breaking rules and the network snapshots share).
   sticking side's tangential force is split between them is indeterminate. A broken point stays in the solve as a frictional unilateral point while
   its side's other point holds; once both have broken, the cells meet through
   ordinary detected contacts.
+* ``lmgc90``: the point law's units and cones, with LMGC90's status rule for
+  IQS_MOHR_DS_CLB as its source reads (src/Core/kernel/mod_nlgs.f90, LMGC90 3.0.0):
+  every bond point is cohesive from the first step (``prep_nlgs``: status Mstck
+  at Nstep 1, lines 1544–1552) and keeps its cohesion only while its end-of-step
+  local status is stick (``solve_nlgs``, lines 4311–4316); ``noctc`` or a slide
+  status takes it for good (:func:`lmgc90_status`). The status comes from the
+  point's shifted free velocities alone (``mu_SC_std_solver_``, lines
+  5309–5382): no slip is needed to slide, a stick prediction outside the cone
+  suffices, and at the tensile threshold with no opening velocity (the tie at
+  -f_c) ``vvlocfreen >= 0`` reads noctc, so the point loses. The statuses are
+  those of one more NLGS sweep after convergence, which also updates the
+  impulses, as LMGC90's ``solve_nlgs(i_post)`` (:func:`lmgc90_post_sweep`).
+  Stray vertex contacts of the first step, which
+  LMGC90 also makes cohesive, stay frictional, as the peer driver sets them
+  (docs/peers.md).
 * ``point-plastic``: the point law's units and cones, with the plastic rule for
   tension: a point at the tensile threshold keeps its cohesion, and holds its
   threshold force, until it opens faster than ``break_velocity`` (as a
@@ -71,7 +86,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from . import contacts as ct
-from .solver import _rel_vel, apply_impulse, interleaved_order, nlgs, side_inverse
+from .solver import _rel_vel, _sweep, apply_impulse, interleaved_order, nlgs, side_inverse
 
 
 class SimulationError(RuntimeError):
@@ -160,10 +175,89 @@ def apply_all(ne, ea, eb, J, r, vel, inv_m):
         apply_impulse(J, e, ea[e], eb[e], r[e, 0], r[e, 1], r[e, 2], vel, inv_m)
 
 
-LAW_PLASTIC, LAW_BRITTLE, LAW_POINT, LAW_POINT_PLASTIC = 0, 1, 2, 3
+LAW_PLASTIC, LAW_BRITTLE, LAW_POINT, LAW_POINT_PLASTIC, LAW_LMGC90 = 0, 1, 2, 3, 4
 BREAK_TENSION, BREAK_SHEAR, BREAK_IMPOSED = 1, 2, 3  # bond_break_mode (0: intact)
 LAW_CODES = {"side-plastic": LAW_PLASTIC, "side-brittle": LAW_BRITTLE, "point": LAW_POINT,
-             "point-plastic": LAW_POINT_PLASTIC}
+             "point-plastic": LAW_POINT_PLASTIC, "lmgc90": LAW_LMGC90}
+POINT_UNIT_LAWS = (LAW_POINT, LAW_POINT_PLASTIC, LAW_LMGC90)  # a side is two one-point bond units
+STATUS_STICK, STATUS_NOCTC, STATUS_SLIDE = 0, 1, 2  # lmgc90_status
+
+
+@njit(cache=True)
+def lmgc90_status(qn, qt, wnn, wnt, wtt, c, mu):
+    """LMGC90's local status of a cohesive point: STATUS_NOCTC, STATUS_SLIDE or STATUS_STICK
+    (``mu_SC_std_solver_``, mod_nlgs.f90: noctc at line 5329, slides at 5352 and 5361, stick
+    at 5370).
+
+    ``qn``, ``qt``: the point's free velocities (m/s, normal positive opening), u - W r;
+    ``wnn``, ``wnt``, ``wtt``: its Delassus block; ``c``: its cohesive impulse f_c h; ``mu``:
+    the cone's slope. LMGC90 works on the shifted unknown r_n + c, whose free velocities are
+    f = q - c W e_n (``vvlocfreen``, ``vvlocfreet``: ``covfreen = -c WWnn``, ``covfreet =
+    -c Wtn``, lines 1580-1581). No contact when ``fn >= 0``; otherwise the stick prediction
+    -W⁻¹ f (scaled by det W > 0) slides when it lies outside the cone, on either side, and
+    sticks inside it and on its edge. The comparisons are LMGC90's, without tolerance: at the
+    tensile threshold with no opening velocity (the tie at -f_c) an exact zero reads noctc and
+    the point loses its cohesion, a stick prediction exactly on the cone's edge sticks, and
+    otherwise a tie goes the way the iterate's last digits put it. A point that sits on its
+    cone while nothing slides is such a tie: its stick prediction is the cone's edge to within
+    the solver's convergence, and which side of the edge it ends on is decided there, in
+    LMGC90 as here (docs/peers.md, "The two-cell rungs").
+    """
+    fn = qn - wnn * c
+    ft = qt - wnt * c
+    if fn >= 0.0:
+        return STATUS_NOCTC
+    dft = -(wnn * ft - wnt * fn)
+    dfn = -(-wnt * ft + wtt * fn)
+    if dft + mu * dfn < 0.0 or dft - mu * dfn > 0.0:
+        return STATUS_SLIDE
+    return STATUS_STICK
+
+
+@njit(cache=True)
+def lmgc90_post_sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, relax, bond_of, out_bond, out_mode):
+    """LMGC90's closing sweep of a step (``solve_nlgs(i_post)``, after convergence) under
+    ``bond_law: lmgc90``: one more NLGS sweep over the elements in ``order``, updating ``r`` and
+    ``vel`` in place, in which each cohesive bond point takes the status of its local solve
+    (:func:`lmgc90_status`, from its free velocities at its turn in the sweep). The points whose
+    status is not stick lose their cohesion: mode 1 (tension) for noctc, 2 (shear) for a slide.
+    The bond elements are one-point units (rows 0 normal, 2 tangential). Returns how many."""
+    nb = vel.shape[0]
+    bod = np.zeros((nb, 8))
+    for b in range(nb):
+        for d in range(3):
+            bod[b, d] = vel[b, d]
+            bod[b, 3 + d] = inv_m[b, d]
+    one = np.empty(1, dtype=np.int64)
+    hint = np.full(ne, -1, dtype=np.int64)
+    nbrk = 0
+    for oi in range(ne):
+        e = order[oi]
+        i = bond_of[e]
+        c = coh[e]
+        if i >= 0 and c > 0.0:
+            a = ea[e]
+            b = eb[e]
+            dx = bod[b, 0] - bod[a, 0]
+            dy = bod[b, 1] - bod[a, 1]
+            un = J[e, 0, 0] * dx + J[e, 0, 1] * dy + J[e, 0, 3] * bod[b, 2] - J[e, 0, 2] * bod[a, 2]
+            ut = J[e, 2, 0] * dx + J[e, 2, 1] * dy + J[e, 2, 3] * bod[b, 2] - J[e, 2, 2] * bod[a, 2]
+            wnn = W[e, 0, 0]
+            wnt = W[e, 0, 2]
+            wtt = W[e, 2, 2]
+            qn = un + gv[e, 0] - wnn * r[e, 0] - wnt * r[e, 2]
+            qt = ut - wnt * r[e, 0] - wtt * r[e, 2]
+            status = lmgc90_status(qn, qt, wnn, wnt, wtt, c, mu[e])
+            if status != STATUS_STICK:
+                out_bond[nbrk] = i
+                out_mode[nbrk] = BREAK_TENSION if status == STATUS_NOCTC else BREAK_SHEAR
+                nbrk += 1
+        one[0] = e
+        _sweep(1, one, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, relax, False, hint)
+    for b in range(nb):
+        for d in range(3):
+            vel[b, d] = bod[b, d]
+    return nbrk
 
 
 @njit(cache=True)
@@ -292,7 +386,7 @@ class Simulation:
         self.law_code = LAW_CODES[self.bond_law]
         # sides that hold cohesion at one point at least: the bond units themselves under a
         # side law (the same array), the pairs of point units under the point law
-        self.point_units = self.law_code in (LAW_POINT, LAW_POINT_PLASTIC)
+        self.point_units = self.law_code in POINT_UNIT_LAWS
         self.side_intact = np.ones(self.n_sides, dtype=np.bool_) if self.point_units else self.bond_intact
         self.bond_break_step = np.full(self.n_bonds, -1, dtype=np.int64)
         self.bond_break_mode = np.zeros(self.n_bonds, dtype=np.int64)
@@ -457,8 +551,15 @@ class Simulation:
                 f"step {self.step_index} did not converge: error estimate {err:.3g} > tol {s.tol:g} "
                 f"after {sweeps} sweeps (strict mode)"
             )
-        # keep impulses for the warm start of the next step
         nbe = self.n_bond_elements
+        out_b = np.empty(max(nbe, 1), dtype=np.int64)
+        out_m = np.empty(max(nbe, 1), dtype=np.int64)
+        if self.law_code == LAW_LMGC90:
+            o = self.order[:ne] if s.order == "interleaved" else np.arange(ne)
+            nbrk = lmgc90_post_sweep(ne, o, self.ea, self.eb, self.npts, self.J, self.W, self.Wi, self.gv,
+                                     self.coh_impulse, self.mu, self.r, vel, self.inv_m, s.relax, self.bond_of,
+                                     out_b, out_m)
+        # keep impulses for the warm start of the next step
         bi = self.bond_of[:nbe]
         self.bond_r[bi] = self.r[:nbe]
         self.bond_dr[bi] = self.r[:nbe] - self.r_base[:nbe]
@@ -467,11 +568,10 @@ class Simulation:
         self.prev_key = ks[o].copy()
         self.prev_r = self.r[nbe:ne][o].copy()
         self.prev_dr = self.prev_r - self.r_base[nbe:ne][o]
-        # bond breaking from the end-of-step velocities
-        out_b = np.empty(max(nbe, 1), dtype=np.int64)
-        out_m = np.empty(max(nbe, 1), dtype=np.int64)
-        nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh_impulse, self.mu, self.bond_of, vel,
-                             s.break_velocity, self.law_code, out_b, out_m)
+        # bond breaking from the end-of-step velocities (lmgc90: the statuses of its closing sweep)
+        if self.law_code != LAW_LMGC90:
+            nbrk = detect_breaks(ne, self.ea, self.eb, self.npts, self.J, self.r, self.coh_impulse, self.mu, self.bond_of,
+                                 vel, s.break_velocity, self.law_code, out_b, out_m)
         if nbrk:
             self.break_bonds(out_b[:nbrk], out_m[:nbrk])
         # positions

@@ -21,6 +21,10 @@ from bcm.tessellation import generate
 from test_analytic import DT, L, SIGMA_C, SQ, VBREAK, settings, step
 
 FC = SIGMA_C * L / 2
+# The laws that hold every side to its analytic break load. ``lmgc90`` takes a point's cohesion
+# on a slide status with nothing moving, below these loads, as LMGC90 does: its rungs are pinned
+# to LMGC90's in tests/test_lmgc90_law.py.
+ANALYTIC_LAWS = tuple(law for law in BOND_LAWS if law != "lmgc90")
 
 
 def pair(force, law, mu=0.5, density=2500.0, dy=False):
@@ -69,7 +73,7 @@ def test_point_law_has_one_unit_per_end_point():
     assert sim.ne == 2 and list(sim.npts[:2]) == [1, 1]
 
 
-@pytest.mark.parametrize("law", BOND_LAWS)
+@pytest.mark.parametrize("law", ANALYTIC_LAWS)
 def test_pure_tension_breaks_at_sigma_c_L(law):
     """Pure tension F along the normal: f_n = -F/2 at each point; holds at 0.99 σc L with
     the block at rest, breaks at 1.01 σc L (tension mode; under the point law both points)."""
@@ -105,7 +109,7 @@ def test_plastic_side_holds_until_it_moves_brittle_laws_break_at_once(law):
     assert np.all(sim.bond_break_mode[~sim.bond_intact] == 1)
 
 
-@pytest.mark.parametrize("law", BOND_LAWS)
+@pytest.mark.parametrize("law", ANALYTIC_LAWS)
 @pytest.mark.parametrize("e", [0.25, -0.4])
 def test_off_centre_tension(law, e):
     """Force F along the normal at eccentricity e: f(lower) = -F/2 (1 - 2e/L), f(upper) =
@@ -130,7 +134,7 @@ def test_off_centre_tension(law, e):
         assert not sim.bond_intact[0] and sim.bond_break_mode[0] == 1
 
 
-@pytest.mark.parametrize("law", BOND_LAWS)
+@pytest.mark.parametrize("law", ANALYTIC_LAWS)
 @pytest.mark.parametrize("mu, h, regime", [(0.5, 0.5, "sliding"), (0.5, 2.0, "tipping")])
 def test_shear_under_preload(law, mu, h, regime):
     """B on fixed A, preload N0 = 50 N/m, tangential force T at height h above the side:
@@ -159,7 +163,7 @@ def test_shear_under_preload(law, mu, h, regime):
             assert list(broken) == [False, True], broken
 
 
-@pytest.mark.parametrize("law", BOND_LAWS)
+@pytest.mark.parametrize("law", ANALYTIC_LAWS)
 def test_brittle_laws_at_zero_friction_break_on_shear_only_when_sliding(law):
     """μs = 0: a bonded side has no shear strength, its shear bound (zero) holds at every step.
     A pure preload (no tangential load) must not break it under any law; a tangential load

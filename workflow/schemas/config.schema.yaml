@@ -18,7 +18,7 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      bond_law: {enum: [side-plastic, side-brittle, point, point-plastic]}
+      bond_law: {enum: [side-plastic, side-brittle, point, point-plastic, lmgc90]}
       pole: {enum: [flat, vertex]}
       platen_friction: {type: number, minimum: 0}
       regime: {type: string}
@@ -76,7 +76,7 @@ $defs:
     properties:
       sigma_c: {type: number, exclusiveMinimum: 0}
       mu_s: {type: number, minimum: 0}
-      bond_law: {enum: [side-plastic, side-brittle, point, point-plastic]}
+      bond_law: {enum: [side-plastic, side-brittle, point, point-plastic, lmgc90]}
       platen_friction: {type: number, minimum: 0}
       density: {type: number, exclusiveMinimum: 0}
       loading: {enum: [spring, velocity]}
@@ -130,7 +130,7 @@ properties:
         additionalProperties: false
         required: [bond_law, pole, platen_friction, regime]
         properties:
-          bond_law: {type: array, minItems: 1, uniqueItems: true, items: {enum: [side-plastic, side-brittle, point, point-plastic]}}
+          bond_law: {type: array, minItems: 1, uniqueItems: true, items: {enum: [side-plastic, side-brittle, point, point-plastic, lmgc90]}}
           pole: {type: array, minItems: 1, uniqueItems: true, items: {enum: [flat, vertex]}}
           platen_friction: {type: array, minItems: 1, uniqueItems: true, items: {type: number, minimum: 0}}
           regime: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
