@@ -260,3 +260,43 @@ def test_twelve_cell_disk_under_spring_loading(lmgc90):
     np.testing.assert_allclose(s_l.sigma_F.to_numpy()[n] / p.sigma_c, want, rtol=1e-7)
     np.testing.assert_allclose(s_b.sigma_F.to_numpy()[: first_b] / p.sigma_c, ls * (np.arange(first_b) + 0.5), rtol=1e-7)
     assert bool(s_l.converged.iloc[: first_l].all()) and bool(s_b.converged.iloc[: first_b].all())
+
+
+def test_lmgc90_holds_and_breaks_at_its_tabled_rung_loads(lmgc90):
+    """The LMGC90 brackets that tests/test_lmgc90_law.py pins bcm's ``lmgc90`` law to
+    (results/tables/peer_lmgc90_rungs.csv, by bisect_rungs.py) are LMGC90's today: it holds for 10
+    steps at the tabled ``holds`` factor and loses a point in step 1 at ``breaks``."""
+    import pandas as pd
+
+    t = pd.read_csv(Path(__file__).resolve().parents[1] / "results" / "tables" / "peer_lmgc90_rungs.csv")
+    t = t[t.code == "lmgc90"].set_index("rung")
+    for name in ("off_centre", "shear", "shear_flat", "tipping"):
+        held = rungs.run_lmgc90(name, float(t.loc[name, "holds"]), prefix=lmgc90)
+        assert held["broke_at"] == -1 and held["intact"] == 2 and held["moved"] < 1e-12, (name, held)
+        broke = rungs.run_lmgc90(name, float(t.loc[name, "breaks"]), prefix=lmgc90)
+        assert broke["broke_at"] == 0, (name, broke)
+
+
+def test_twelve_cell_disk_under_spring_loading_lmgc90_law(lmgc90):
+    """The 12-cell disk of test_twelve_cell_disk_under_spring_loading under bcm's ``lmgc90`` law, with
+    LMGC90's warm start: its first point loses its cohesion on a slide status in step 6, one step
+    after LMGC90's first (step 5) and twelve before the ``point`` law's (step 18, in tension); every
+    point it loses by step 14 it loses on a slide, as LMGC90 loses 24 of its 27 by then."""
+    import compare
+
+    from bcm.brazilian import CrushParams
+    from bcm.tessellation import generate
+
+    tess = generate(0.01, n_v=12, lam=0.5, seed=1)
+    p = CrushParams(sigma_c=1e7, mu_s=0.3, bond_law="lmgc90", loading="spring", load_step=2e-2, tol=1e-10,
+                    max_sweeps=100_000, accel="none", max_steps=20, break_velocity_factor=1e-6)
+    s_l, _ = driver.crush_lmgc90(tess, p, steps=20, prefix=lmgc90)
+    res = compare.bcm_crush(tess, p, 0.0)
+    lost_l = s_l.lost_points.to_numpy()
+    b = res.bonds[res.bonds.break_step >= 0]
+    first_l = int(np.nonzero(lost_l > 0)[0][0])
+    assert (first_l, int(b.break_step.min())) == (4, 5)
+    assert s_l.lost_slide.iloc[first_l] == lost_l[first_l]
+    upto = b[b.break_step <= 13]
+    assert len(upto) > 0 and (upto.break_mode == "shear").all()
+    assert int(s_l.lost_slide.iloc[:14].sum()) == 24 and int(lost_l[:14].sum()) == 27

@@ -1,19 +1,26 @@
 # LMGC90 side by side (`snakemake -c2 peers`; not part of `all`): builds LMGC90 3.0.0 once into a
 # cache directory keyed on its source archive's sha256 (benchmarks/peers/lmgc90/ensure_lmgc90.sh,
-# outside the project), then crushes the same disks in LMGC90 and in bcm (`point` law, plain NLGS,
-# the same tolerance and sweep cap) and writes results/peers/lmgc90.md, the disk and speed table
+# outside the project), then crushes the same disks in LMGC90 and in bcm (`point` and `lmgc90`
+# laws, plain NLGS, the same tolerance and sweep cap) and writes results/peers/lmgc90.md, the disk and speed table
 # results/tables/peer_lmgc90.csv, the first step solved to convergence
 # results/tables/peer_lmgc90_first_step.csv, the overlay of σ_F(ε) of both codes on one disk, and the
 # spring-loading table results/tables/peer_lmgc90_spring.csv.
 # Timings depend on the machine and on what else runs: one job, both codes in it.
 
 PEER_DIR = "benchmarks/peers/lmgc90"
+# The disks of the comparison: 3 sizes x 2 seeds x 3 mu_s x 2 platen steps, velocity loading
+PEER_DISKS = ("--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
+              "--max-steps 150 --stray frictional --bcm-extrapolate 0")
+# The spring-loaded disks (bcm's production loading): n_v = 100, 2 seeds x 2 mu_s
+PEER_SPRING = ("--loading spring --nv 100 --seeds 1 2 --mu 0 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
+               "--max-steps 3000 --stray frictional --bcm-extrapolate 0")
 
 
 rule peers:
     input:
         "results/peers/lmgc90.md",
         "results/tables/peer_lmgc90_spring.csv",
+        "results/tables/peer_lmgc90_law_spring.csv",
 
 
 rule peer_lmgc90_build:
@@ -52,8 +59,7 @@ rule peer_lmgc90_compare:
         "../envs/bcm.yaml"
     threads: 1
     params:
-        disks="--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
-        "--max-steps 150 --stray frictional --bcm-extrapolate 0",
+        disks=PEER_DISKS,
         first="--nv 100 --seeds 1 --mu 0 0.3 --steps 2e-8 --tol 1e-8 --max-sweeps 3000 30000 300000 --first-step "
         "--stray frictional --bcm-extrapolate 0",
         first_mu03="--nv 100 --seeds 1 --mu 0.3 --steps 2e-8 --tol 1e-7 --max-sweeps 3000000 --first-step "
@@ -85,6 +91,27 @@ rule peer_lmgc90_compare:
         ") > {log} 2>&1"
 
 
+rule peer_lmgc90_law:
+    # bcm's `lmgc90` law (LMGC90's status rule) on the disks of peer_lmgc90_compare and of
+    # peer_lmgc90_spring, at their settings; bcm only: LMGC90's rows are in those rules' tables
+    input:
+        compare=f"{PEER_DIR}/compare.py",
+    output:
+        disks="results/tables/peer_lmgc90_law.csv",
+        spring="results/tables/peer_lmgc90_law_spring.csv",
+    log:
+        "results/logs/peer_lmgc90_law.log",
+    conda:
+        "../envs/bcm.yaml"
+    threads: 1
+    params:
+        disks=PEER_DISKS,
+        spring=PEER_SPRING,
+    shell:
+        "(nice python {input.compare} {params.disks} --codes bcm_lmgc90 --csv {output.disks} && "
+        "nice python {input.compare} {params.spring} --codes bcm_lmgc90 --csv {output.spring}) > {log} 2>&1"
+
+
 rule peer_lmgc90_spring:
     # spring loading (bcm's production mode) on the n_v = 100 disks, docs/peers.md "Spring loading"
     input:
@@ -101,8 +128,7 @@ rule peer_lmgc90_spring:
         "../envs/bcm.yaml"
     threads: 1
     params:
-        disks="--loading spring --nv 100 --seeds 1 2 --mu 0 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
-        "--max-steps 3000 --stray frictional --bcm-extrapolate 0 --codes lmgc90 bcm bcm_default",
+        disks=PEER_SPRING + " --codes lmgc90 bcm bcm_default",
         recup="--loading spring --nv 100 --seeds 1 2 --mu 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
         "--max-steps 3000 --stray frictional --lmgc90-recup-tol 1e-8 --codes lmgc90",
     shell:
@@ -139,6 +165,7 @@ rule peer_lmgc90_report:
         recup="results/tables/peer_lmgc90_recup_position.csv",
         series="results/peers/series",
         rungs="results/tables/peer_lmgc90_rungs.csv",
+        law=rules.peer_lmgc90_law.output.disks,
         report=f"{PEER_DIR}/report.py",
     output:
         md="results/peers/lmgc90.md",
@@ -150,5 +177,5 @@ rule peer_lmgc90_report:
     shell:
         "python {input.report} --disks {input.disks} --first {input.first} {input.first_mu03} --noscale {input.noscale} "
         "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --order {input.order} "
-        "--recup {input.recup} --rungs {input.rungs} --series-dir {input.series} "
+        "--recup {input.recup} --rungs {input.rungs} --law {input.law} --series-dir {input.series} "
         "--md {output.md} --fig {output.png} > {log} 2>&1"

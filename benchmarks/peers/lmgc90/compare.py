@@ -1,9 +1,11 @@
 """bcm beside LMGC90 on the same disks: σp per disk and the cost of both codes, one run.
 
 For each disk (n_v, seed, λ (default 0.8); d 1 cm), μs and step (``--loading velocity``: the platen
-step, d; ``--loading spring``: the load step, Δ(F/d)/σc per step while the disk is rigid) it crushes the disk in LMGC90 (driver.py) and in bcm with the ``point`` law (plain NLGS, the same
-tol, sweep cap and check interval; ``break_velocity_factor`` as given, default 1e-6: LMGC90
-has no slip threshold), and writes one row per code and crush:
+step, d; ``--loading spring``: the load step, Δ(F/d)/σc per step while the disk is rigid) it
+crushes the disk in LMGC90 (driver.py) and in bcm with the ``point`` law (code ``bcm``) or the
+``lmgc90`` law (code ``bcm_lmgc90``), with plain NLGS, the same tol, sweep cap and check
+interval (``break_velocity_factor`` as given, default 1e-6: LMGC90 has no slip threshold), and
+writes one row per code and crush:
 
     python benchmarks/peers/lmgc90/compare.py --nv 100 --seeds 1 --mu 0 0.3 --steps 2e-7 \
         [--tol 1e-6] [--max-sweeps 3000] [--max-steps 400] [--first-step] --csv OUT.csv
@@ -15,6 +17,7 @@ has no slip threshold), and writes one row per code and crush:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -29,12 +32,17 @@ from bcm.brazilian import CrushParams, crush  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 
-def params_for(mu, step, tol, max_sweeps, max_steps, bvf, order="interleaved", loading="velocity"):
+def params_for(mu, step, tol, max_sweeps, max_steps, bvf, order="interleaved", loading="velocity", law="point"):
     """``step``: the platen step (d) under velocity loading, the load step (Δ(F/d)/σc) under spring loading."""
     kw = dict(strain_step=step) if loading == "velocity" else dict(load_step=step)
-    return CrushParams(sigma_c=1e7, mu_s=mu, bond_law="point", platen_friction=0.3, loading=loading,
+    return CrushParams(sigma_c=1e7, mu_s=mu, bond_law=law, platen_friction=0.3, loading=loading,
                        tol=tol, max_sweeps=max_sweeps, accel="none", max_steps=max_steps,
                        break_velocity_factor=bvf, order=order, **kw)
+
+
+# bcm's codes and the bond law each runs: the `point` law (bcm's reading of IQS_MOHR_DS_CLB) and
+# the `lmgc90` law (LMGC90's status rule as its source reads)
+BCM_CODES = {"bcm": "point", "bcm_lmgc90": "lmgc90"}
 
 
 def row_of(series, summ, code, base, cap):
@@ -147,16 +155,18 @@ def main(argv=None):
                                         bond_points=summ["bond_points_step1"])
                         save(a.series_dir, series, "lmgc90", base)
                         print(rows[-1], flush=True)
-                    if "bcm" in a.codes:
+                    for code, law in BCM_CODES.items():
+                        if code not in a.codes:
+                            continue
                         t0 = time.perf_counter()
-                        res = bcm_crush(tess, p, a.bcm_extrapolate)
+                        res = bcm_crush(tess, dataclasses.replace(p, bond_law=law), a.bcm_extrapolate)
                         res.summary["wall_time"] = time.perf_counter() - t0
                         s = res.series.copy()
-                        rows.append(row_of(s, res.summary, "bcm", base, cap))
+                        rows.append(row_of(s, res.summary, code, base, cap))
                         b1 = res.bonds[res.bonds.break_step == 0]
                         rows[-1].update(lost1_tension=int((b1.break_mode == "tension").sum()),
                                         lost1_shear=int((b1.break_mode == "shear").sum()), bond_points=len(res.bonds))
-                        save(a.series_dir, s, "bcm", base)
+                        save(a.series_dir, s, code, base)
                         print(rows[-1], flush=True)
                     if "bcm_default" in a.codes and st == a.steps[0] and cap == a.max_sweeps[0]:
                         # bcm at its converged default (spring loading, side-plastic, NNCG, tol 1e-7):

@@ -20,10 +20,12 @@ def joined(a: pd.DataFrame, b: pd.DataFrame, sa: str, sb: str) -> pd.DataFrame:
     return a.merge(b, on=KEY, suffixes=(sa, sb)).set_index(KEY)
 
 
-def disk_table(df: pd.DataFrame) -> str:
-    j = joined(df[df.code == "lmgc90"], df[df.code == "bcm"], "_l", "_b")
+def disk_table(df: pd.DataFrame, code: str = "bcm", label: str = "bcm `point`", lmgc90: pd.DataFrame | None = None) -> str:
+    """LMGC90 (the rows of ``lmgc90``, default ``df``'s) against bcm's rows ``code``, disk by disk."""
+    lm = df if lmgc90 is None else lmgc90
+    j = joined(lm[lm.code == "lmgc90"], df[df.code == code], "_l", "_b")
     j["ratio"] = j.sigma_p_over_sigma_c_b / j.sigma_p_over_sigma_c_l
-    lines = ["| μs | platen step (d) | disks | LMGC90 σp/σc, median [range] | bcm `point` σp/σc, median [range] | "
+    lines = [f"| μs | platen step (d) | disks | LMGC90 σp/σc, median [range] | {label} σp/σc, median [range] | "
              "bcm / LMGC90 per disk: median [range] | peak step LMGC90; bcm | peak step capped LMGC90; bcm |",
              "|---|---|---|---|---|---|---|---|"]
     for (mu, st), g in j.groupby(level=["mu_s", "strain_step"]):
@@ -46,12 +48,13 @@ def variant_table(main: pd.DataFrame, other: pd.DataFrame, code: str, label: str
     return "\n".join(lines)
 
 
-def loss_table(df: pd.DataFrame) -> str:
+def loss_table(df: pd.DataFrame, code: str = "bcm", label: str = "bcm", lmgc90: pd.DataFrame | None = None) -> str:
+    lm = df if lmgc90 is None else lmgc90
     if "lost1_tension" not in df:
         return ""
     lines = ["| μs | platen step (d) | step-1 losses LMGC90: noctc + slide (of its bond points) | "
-             "bcm: tension + shear (of its bond points) |", "|---|---|---|---|"]
-    j = joined(df[df.code == "lmgc90"], df[df.code == "bcm"], "_l", "_b")
+             f"{label}: tension + shear (of its bond points) |", "|---|---|---|---|"]
+    j = joined(lm[lm.code == "lmgc90"], df[df.code == code], "_l", "_b")
     for (mu, st), g in j.groupby(level=["mu_s", "strain_step"]):
         lines.append(f"| {mu:g} | {st:g} | {int(g.lost1_tension_l.sum())} + {int(g.lost1_shear_l.sum())} "
                      f"({int(g.bond_points_l.sum())}) | {int(g.lost1_tension_b.sum())} + {int(g.lost1_shear_b.sum())} "
@@ -91,11 +94,12 @@ def overlay(series_dir: Path, fig: Path, df: pd.DataFrame):
     stem = f"nv{r.n_v}_s{r.seed}_mu{r.mu_s:g}_st{r.strain_step:g}.csv"
     fig.parent.mkdir(parents=True, exist_ok=True)
     f, ax = plt.subplots(figsize=(5, 3.5))
-    for code, style in (("lmgc90", "-"), ("bcm", "--")):
+    for code, style, label in (("lmgc90", "-", "LMGC90"), ("bcm", "--", "bcm `point`"),
+                               ("bcm_lmgc90", ":", "bcm `lmgc90`")):
         p = series_dir / f"{code}_{stem}"
         if p.exists():
             s = pd.read_csv(p)
-            ax.plot(s.strain, s.sigma_F / 1e7, style, marker=".", label=code)
+            ax.plot(s.strain, s.sigma_F / 1e7, style, marker=".", label=label)
     ax.set_xlabel("ε")
     ax.set_ylabel("σ_F / σc")
     ax.set_title(f"n_v = {r.n_v}, seed {r.seed}, μs = {r.mu_s:g}, step {r.strain_step:g} d", fontsize=9)
@@ -142,6 +146,7 @@ def main(argv=None):
     ap.add_argument("--recup", type=Path, default=None, help="LMGC90 finding last step's contacts by position")
     ap.add_argument("--bcm-extrapolate1", type=Path, default=None, help="bcm with its own warm start (extrapolate 1)")
     ap.add_argument("--stray-cohesive", type=Path, default=None, help="LMGC90 with its stray contacts cohesive")
+    ap.add_argument("--law", type=Path, default=None, help="bcm's lmgc90 law on the disks (code bcm_lmgc90)")
     a = ap.parse_args(argv)
     disks = pd.read_csv(a.disks)
     first = pd.concat([pd.read_csv(f) for f in a.first], ignore_index=True)
@@ -177,6 +182,19 @@ def main(argv=None):
     if a.stray_cohesive is not None and a.stray_cohesive.exists():
         extra += ("\n\n## LMGC90 with its stray contacts of step 1 cohesive (LMGC90 as it is)\n\n"
                   + variant_table(disks, pd.read_csv(a.stray_cohesive), "lmgc90", "LMGC90, stray cohesive"))
+    if a.law is not None and a.law.exists():
+        law = pd.read_csv(a.law)
+        label = "bcm `lmgc90`"
+        extra += ("\n\n## bcm's `lmgc90` law beside LMGC90\n\n"
+                  "bcm with LMGC90's status rule (bcm.simulation, `lmgc90_status`), the settings above; "
+                  "LMGC90 as in the disk table (contacts of the last step found by vertex and segment ids):\n\n"
+                  + disk_table(law, "bcm_lmgc90", label, lmgc90=disks)
+                  + "\n\nHow the bond points lost their cohesion at the end of step 1, summed over the disks:\n\n"
+                  + loss_table(law, "bcm_lmgc90", label, lmgc90=disks))
+        if a.recup is not None and a.recup.exists():
+            extra += ("\n\nThe same against LMGC90 finding last step's contacts by position (RecupRloc(1e-8 m)), "
+                      "so that a bonded point keeps its cohesion across steps as bcm's bonds do:\n\n"
+                      + disk_table(law, "bcm_lmgc90", label, lmgc90=pd.read_csv(a.recup)))
     rung_text = ""
     if a.rungs is not None and a.rungs.exists():
         rg = pd.read_csv(a.rungs)

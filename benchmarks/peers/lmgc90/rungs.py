@@ -14,7 +14,7 @@ The analytic break loads (statics of a rigid block on two cohesive points, each
 * ``tipping``: the same with h = 2 (torque -T (h - L/2)): the trailing point reaches -σc L/2 first,
   T* = L/(2h) (N0 + σc L).
 
-:func:`run_bcm` and :func:`run_lmgc90` apply ``factor`` × the break load for ``steps`` steps and
+:func:`run_bcm`, :func:`run_bcm_lmgc90` and :func:`run_lmgc90` apply ``factor`` × the break load for ``steps`` steps and
 report whether a bond point lost its cohesion, at which step, and how far B moved.
 """
 
@@ -61,25 +61,36 @@ def load(name: str, factor: float, mu: float = 0.5):
 
 
 def run_bcm(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, bond_law: str = "point",
-            break_velocity: float = 1e-9):
+            break_velocity: float = 1e-9, extrapolate: float = 1.0):
+    """The rung in bcm. ``extrapolate=0`` is LMGC90's warm start (the last step's impulses as
+    they are)."""
     from bcm.scenes import Control, Material, Scene, SolverSettings
 
     off, f, fs = load(name, factor, mu)
     sim = Scene(
         polygons=[SQ, SQ + off],
         material=Material(sigma_c=SIGMA_C, mu_s=mu, bond_law=bond_law),
-        solver=SolverSettings(dt=DT, tol=1e-10, max_sweeps=20000, break_velocity=break_velocity),
+        solver=SolverSettings(dt=DT, tol=1e-10, max_sweeps=20000, break_velocity=break_velocity,
+                              extrapolate=extrapolate),
         density=DENSITY, bonds="shared",
         controls={0: Control("fixed"), 1: Control("force", force=tuple(float(x) for x in f))},
     ).compile()
     x0 = sim.pos[1].copy()
-    broke = -1
+    broke, moved_at_break, converged = -1, float("nan"), []
     for n in range(steps):
-        sim.step()
+        converged.append(sim.step().converged)
         if broke < 0 and not np.all(sim.bond_intact):
             broke = n
+            moved_at_break = float(np.linalg.norm(sim.pos[1] - x0))
     return dict(broke_at=broke, points=int(sim.n_bonds), intact=int(sim.bond_intact.sum()),
-                moved=float(np.linalg.norm(sim.pos[1] - x0)), load=fs * factor, break_load=fs)
+                moved=float(np.linalg.norm(sim.pos[1] - x0)), moved_at_break=moved_at_break,
+                modes=sorted(set(sim.bond_table().break_mode) - {""}), converged=converged,
+                load=fs * factor, break_load=fs)
+
+
+def run_bcm_lmgc90(name: str, factor: float, **kw):
+    """The rung in bcm under its ``lmgc90`` law, with LMGC90's warm start (no extrapolation)."""
+    return run_bcm(name, factor, bond_law="lmgc90", extrapolate=0.0, **kw)
 
 
 def lmgc90_spec(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, tol: float = 1e-10,
