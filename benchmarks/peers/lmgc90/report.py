@@ -94,8 +94,8 @@ def overlay(series_dir: Path, fig: Path, df: pd.DataFrame):
     stem = f"nv{r.n_v}_s{r.seed}_mu{r.mu_s:g}_st{r.strain_step:g}.csv"
     fig.parent.mkdir(parents=True, exist_ok=True)
     f, ax = plt.subplots(figsize=(5, 3.5))
-    for code, style, label in (("lmgc90", "-", "LMGC90"), ("bcm", "--", "bcm `point`"),
-                               ("bcm_lmgc90", ":", "bcm `lmgc90`")):
+    for code, style, label in (("lmgc90", "-", "LMGC90"), ("bcm", "--", "bcm, point law"),
+                               ("bcm_lmgc90", ":", "bcm, lmgc90 law")):
         p = series_dir / f"{code}_{stem}"
         if p.exists():
             s = pd.read_csv(p)
