@@ -1,19 +1,24 @@
 # LMGC90 side by side (`snakemake -c2 peers`; not part of `all`): builds LMGC90 3.0.0 once into a
 # cache directory keyed on its source archive's sha256 (benchmarks/peers/lmgc90/ensure_lmgc90.sh,
 # outside the project), then crushes the same disks in LMGC90 and in bcm (`point` and `lmgc90`
-# laws, plain NLGS, the same tolerance and sweep cap) and writes results/peers/lmgc90.md, the disk and speed table
-# results/tables/peer_lmgc90.csv, the first step solved to convergence
-# results/tables/peer_lmgc90_first_step.csv, the overlay of σ_F(ε) of both codes on one disk, and the
-# spring-loading table results/tables/peer_lmgc90_spring.csv.
+# laws, plain NLGS, the same tolerance and sweep cap) and writes results/peers/lmgc90.md, the
+# disk and speed table results/tables/peer_lmgc90.csv, the first step solved to convergence
+# results/tables/peer_lmgc90_first_step.csv, the overlay of σ_F(ε) of both codes on one disk, the
+# spring-loading table results/tables/peer_lmgc90_spring.csv and the `lmgc90` law's tables
+# results/tables/peer_lmgc90_law{,_spring}.csv.
 # Timings depend on the machine and on what else runs: one job, both codes in it.
 
 PEER_DIR = "benchmarks/peers/lmgc90"
 # The disks of the comparison: 3 sizes x 2 seeds x 3 mu_s x 2 platen steps, velocity loading
-PEER_DISKS = ("--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
-              "--max-steps 150 --stray frictional --bcm-extrapolate 0")
+PEER_DISKS = (
+    "--nv 100 150 200 --seeds 1 2 --mu 0 0.3 1 --steps 2e-7 2e-8 --tol 1e-6 --max-sweeps 3000 "
+    "--max-steps 150 --stray frictional --bcm-extrapolate 0"
+)
 # The spring-loaded disks (bcm's production loading): n_v = 100, 2 seeds x 2 mu_s
-PEER_SPRING = ("--loading spring --nv 100 --seeds 1 2 --mu 0 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
-               "--max-steps 3000 --stray frictional --bcm-extrapolate 0")
+PEER_SPRING = (
+    "--loading spring --nv 100 --seeds 1 2 --mu 0 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
+    "--max-steps 3000 --stray frictional --bcm-extrapolate 0"
+)
 
 
 rule peers:
@@ -128,7 +133,7 @@ rule peer_lmgc90_spring:
         "../envs/bcm.yaml"
     threads: 1
     params:
-        disks=PEER_SPRING + " --codes lmgc90 bcm bcm_default",
+        disks=f"{PEER_SPRING} --codes lmgc90 bcm bcm_default",
         recup="--loading spring --nv 100 --seeds 1 2 --mu 0.3 --steps 2e-3 --tol 1e-7 --max-sweeps 30000 "
         "--max-steps 3000 --stray frictional --lmgc90-recup-tol 1e-8 --codes lmgc90",
     shell:
