@@ -221,7 +221,8 @@ def lmgc90_post_sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, in
     ``vel`` in place, in which each cohesive bond point takes the status of its local solve
     (:func:`lmgc90_status`, from its free velocities at its turn in the sweep). The points whose
     status is not stick lose their cohesion: mode 1 (tension) for noctc, 2 (shear) for a slide.
-    The bond elements are one-point units (rows 0 normal, 2 tangential). Returns how many."""
+    The bond elements are one-point units (rows 0 normal, 2 tangential). The sweep is not counted
+    in the step's ``sweeps``, as LMGC90 does not count its post pass. Returns how many."""
     nb = vel.shape[0]
     bod = np.zeros((nb, 8))
     for b in range(nb):
