@@ -56,7 +56,8 @@ breaking rules and the network snapshots share).
   point's shifted free velocities alone (``mu_SC_std_solver_``, lines
   5309–5382): no slip is needed to slide, a stick prediction outside the cone
   suffices, and at the tensile threshold with no opening velocity (the tie at
-  -f_c) ``vvlocfreen >= 0`` reads noctc, so the point loses. The statuses are
+  -f_c) an exact zero ``vvlocfreen`` reads noctc, so the point loses (in floating
+  point that tie, like one on the cone's edge, is decided by round-off). The statuses are
   those of one more NLGS sweep after convergence, which also updates the
   impulses, as LMGC90's ``solve_nlgs(i_post)`` (:func:`lmgc90_post_sweep`).
   Stray vertex contacts of the first step, which
@@ -219,7 +220,9 @@ def lmgc90_post_sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, in
     """LMGC90's closing sweep of a step (``solve_nlgs(i_post)``, after convergence) under
     ``bond_law: lmgc90``: one more NLGS sweep over the elements in ``order``, updating ``r`` and
     ``vel`` in place, in which each cohesive bond point takes the status of its local solve
-    (:func:`lmgc90_status`, from its free velocities at its turn in the sweep). The points whose
+    (:func:`lmgc90_status`, from its free velocities at its turn in the sweep; its new impulse is
+    bcm's local solve's, :func:`bcm.solver.local_point`, which LMGC90 takes from the same solve
+    as the status: the two differ only on a tie within 1e-10). The points whose
     status is not stick lose their cohesion: mode 1 (tension) for noctc, 2 (shear) for a slide.
     The bond elements are one-point units (rows 0 normal, 2 tangential). The sweep is not counted
     in the step's ``sweeps``, as LMGC90 does not count its post pass. Returns how many."""

@@ -94,10 +94,10 @@ def test_pure_tension_breaks_at_sigma_c_L(law):
 @pytest.mark.parametrize("law", BOND_LAWS)
 def test_plastic_side_holds_until_it_moves_brittle_laws_break_at_once(law):
     """A heavy block (m = 2.05e4 kg/m) pulled at F = σc L + 1 N/m. Every law puts both points
-    at -f_c in the first step. Brittle and point break there (step 0). The plastic laws hold
-    the threshold force while B accelerates at a = (F - σc L)/m and breaks in the first step
-    whose end velocity exceeds break_velocity: v after step n is a (n + 1) dt, so at
-    n* = floor(vbreak m / ((F - σc L) dt)) = floor(20.5) = 20."""
+    at -f_c in the first step. Brittle, point and lmgc90 (its points open: noctc) break there
+    (step 0). The plastic laws hold the threshold force while B accelerates at a = (F - σc L)/m
+    and break in the first step whose end velocity exceeds break_velocity: v after step n is
+    a (n + 1) dt, so at n* = floor(vbreak m / ((F - σc L) dt)) = floor(20.5) = 20."""
     m = 2.05e4
     sim = pair((SIGMA_C * L + 1.0, 0.0, 0.0), law, density=m)
     n = run_until_break(sim, 40)

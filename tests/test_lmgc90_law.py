@@ -39,7 +39,7 @@ def test_no_contact_when_the_shifted_normal_free_velocity_is_not_negative():
     point at the tensile threshold with no opening velocity, the tie at -f_c) is noctc too."""
     assert lmgc90_status(WNN * C, WNT * C, WNN, WNT, WTT, C, 0.5) == STATUS_NOCTC  # f = 0 exactly
     assert status(1e-3, 5.0, 0.5) == STATUS_NOCTC
-    assert lmgc90_status(-1e-300, 0.0, WNN, WNT, WTT, 0.0, 0.5) == STATUS_STICK  # the least contact
+    assert lmgc90_status(-1e-300, 0.0, WNN, 0.0, WTT, 0.0, 0.5) == STATUS_STICK  # the least contact, r_t = 0
 
 
 def stick_prediction(fn, ft):
@@ -119,6 +119,10 @@ def test_tension_rung_is_a_tie_on_the_cone_edge():
     (at 0.6 σc L)."""
     r = rungs.run_bcm_lmgc90("tension", 0.5)
     assert r["broke_at"] == -1
+    (fn0, _, ft0), (fn1, _, ft1) = r["bond_forces"]
+    assert fn0 == pytest.approx(-25.0, rel=1e-9) and fn1 == pytest.approx(-25.0, rel=1e-9)
+    assert abs(ft0 + ft1) < 1e-9 and abs(ft0) == pytest.approx(10.3846, abs=1e-4)  # a self-stress
+    assert abs(ft0) < 0.5 * (fn0 + rungs.SIGMA_C * rungs.L / 2)  # inside the cone: 12.5 N/m
     broke = rungs.run_bcm_lmgc90("tension", 0.6003)
     assert broke["broke_at"] == 0 and broke["modes"] == ["shear"] and broke["moved_at_break"] == 0.0, broke
     held_l, broke_l = lmgc90_brackets()["tension"]

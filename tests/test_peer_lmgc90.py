@@ -264,7 +264,7 @@ def test_twelve_cell_disk_under_spring_loading(lmgc90):
 
 def test_lmgc90_holds_and_breaks_at_its_tabled_rung_loads(lmgc90):
     """The LMGC90 brackets that tests/test_lmgc90_law.py pins bcm's ``lmgc90`` law to
-    (results/tables/peer_lmgc90_rungs.csv, by bisect_rungs.py) are LMGC90's today: it holds for 10
+    (results/tables/peer_lmgc90_rungs.csv, by bisect_rungs.py) are LMGC90's: it holds for 10
     steps at the tabled ``holds`` factor and loses a point in step 1 at ``breaks``."""
     import pandas as pd
 
@@ -300,3 +300,18 @@ def test_twelve_cell_disk_under_spring_loading_lmgc90_law(lmgc90):
     upto = b[b.break_step <= 13]
     assert len(upto) > 0 and (upto.break_mode == "shear").all()
     assert int(s_l.lost_slide.iloc[:14].sum()) == 24 and int(lost_l[:14].sum()) == 27
+
+
+def test_tension_rung_self_stress_is_the_same_in_both_codes(lmgc90):
+    """Pure tension at 0.5 σc L: each point carries -F/2 and a tangential force of the same size and
+    opposite sign (a self-stress: any value is in equilibrium), and both codes' NLGS land on the
+    same value, 10.385 N/m, to 1e-6 (tests/test_lmgc90_law.py: from 0.6 σc L it reaches the cones'
+    edge, where the two codes' ties part)."""
+    lm = rungs.run_lmgc90("tension", 0.5, prefix=lmgc90)
+    rows = np.asarray(lm["contacts"]["rows"])
+    b = rungs.run_bcm_lmgc90("tension", 0.5)
+    ft_l = sorted(abs(rows[:, 6]))
+    ft_b = sorted(abs(f[2]) for f in b["bond_forces"])
+    assert rows[0, 6] == pytest.approx(-rows[1, 6], rel=1e-9)
+    np.testing.assert_allclose(ft_l, ft_b, rtol=1e-6)
+    assert ft_b[0] > 10.0

@@ -3,9 +3,9 @@
 # outside the project), then crushes the same disks in LMGC90 and in bcm (`point` and `lmgc90`
 # laws, plain NLGS, the same tolerance and sweep cap) and writes results/peers/lmgc90.md, the
 # disk and speed table results/tables/peer_lmgc90.csv, the first step solved to convergence
-# results/tables/peer_lmgc90_first_step.csv, the overlay of σ_F(ε) of both codes on one disk, the
-# spring-loading table results/tables/peer_lmgc90_spring.csv and the `lmgc90` law's tables
-# results/tables/peer_lmgc90_law{,_spring}.csv.
+# results/tables/peer_lmgc90_first_step.csv, the overlay of σ_F(ε) of LMGC90 and of bcm's two
+# laws on one disk, the spring-loading table results/tables/peer_lmgc90_spring.csv and the
+# `lmgc90` law's tables results/tables/peer_lmgc90_law{,_spring}.csv.
 # Timings depend on the machine and on what else runs: one job, both codes in it.
 
 PEER_DIR = "benchmarks/peers/lmgc90"
@@ -104,6 +104,7 @@ rule peer_lmgc90_law:
     output:
         disks="results/tables/peer_lmgc90_law.csv",
         spring="results/tables/peer_lmgc90_law_spring.csv",
+        series=directory("results/peers/series_law"),
     log:
         "results/logs/peer_lmgc90_law.log",
     conda:
@@ -113,7 +114,8 @@ rule peer_lmgc90_law:
         disks=PEER_DISKS,
         spring=PEER_SPRING,
     shell:
-        "(nice python {input.compare} {params.disks} --codes bcm_lmgc90 --csv {output.disks} && "
+        "(nice python {input.compare} {params.disks} --codes bcm_lmgc90 --series-dir {output.series} "
+        "--csv {output.disks} && "
         "nice python {input.compare} {params.spring} --codes bcm_lmgc90 --csv {output.spring}) > {log} 2>&1"
 
 
@@ -171,6 +173,7 @@ rule peer_lmgc90_report:
         series="results/peers/series",
         rungs="results/tables/peer_lmgc90_rungs.csv",
         law=rules.peer_lmgc90_law.output.disks,
+        law_series=rules.peer_lmgc90_law.output.series,
         report=f"{PEER_DIR}/report.py",
     output:
         md="results/peers/lmgc90.md",
@@ -183,4 +186,5 @@ rule peer_lmgc90_report:
         "python {input.report} --disks {input.disks} --first {input.first} {input.first_mu03} --noscale {input.noscale} "
         "--bcm-extrapolate1 {input.extrap} --stray-cohesive {input.stray} --order {input.order} "
         "--recup {input.recup} --rungs {input.rungs} --law {input.law} --series-dir {input.series} "
+        "--law-series-dir {input.law_series} "
         "--md {output.md} --fig {output.png} > {log} 2>&1"

@@ -82,7 +82,7 @@ def first_table(df: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def overlay(series_dir: Path, fig: Path, df: pd.DataFrame):
+def overlay(series_dir: Path, fig: Path, df: pd.DataFrame, law_series_dir: Path | None = None):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -96,7 +96,8 @@ def overlay(series_dir: Path, fig: Path, df: pd.DataFrame):
     f, ax = plt.subplots(figsize=(5, 3.5))
     for code, style, label in (("lmgc90", "-", "LMGC90"), ("bcm", "--", "bcm, point law"),
                                ("bcm_lmgc90", ":", "bcm, lmgc90 law")):
-        p = series_dir / f"{code}_{stem}"
+        where = law_series_dir if code == "bcm_lmgc90" and law_series_dir is not None else series_dir
+        p = where / f"{code}_{stem}"
         if p.exists():
             s = pd.read_csv(p)
             ax.plot(s.strain, s.sigma_F / 1e7, style, marker=".", label=label)
@@ -147,12 +148,13 @@ def main(argv=None):
     ap.add_argument("--bcm-extrapolate1", type=Path, default=None, help="bcm with its own warm start (extrapolate 1)")
     ap.add_argument("--stray-cohesive", type=Path, default=None, help="LMGC90 with its stray contacts cohesive")
     ap.add_argument("--law", type=Path, default=None, help="bcm's lmgc90 law on the disks (code bcm_lmgc90)")
+    ap.add_argument("--law-series-dir", type=Path, default=None, help="the series of those crushes (default: --series-dir)")
     a = ap.parse_args(argv)
     disks = pd.read_csv(a.disks)
     first = pd.concat([pd.read_csv(f) for f in a.first], ignore_index=True)
     if a.noscale is not None and a.noscale.exists():
         first = pd.concat([first, pd.read_csv(a.noscale)], ignore_index=True)
-    stem = overlay(a.series_dir, a.fig, disks)
+    stem = overlay(a.series_dir, a.fig, disks, a.law_series_dir)
     extra = ""
     if a.recup is not None and a.recup.exists():
         rc = pd.read_csv(a.recup)

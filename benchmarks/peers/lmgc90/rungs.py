@@ -82,8 +82,10 @@ def run_bcm(name: str, factor: float, *, mu: float = 0.5, steps: int = 10, bond_
         if broke < 0 and not np.all(sim.bond_intact):
             broke = n
             moved_at_break = float(np.linalg.norm(sim.pos[1] - x0))
+    nbe = sim.n_bond_elements
     return dict(broke_at=broke, points=int(sim.n_bonds), intact=int(sim.bond_intact.sum()),
                 moved=float(np.linalg.norm(sim.pos[1] - x0)), moved_at_break=moved_at_break,
+                bond_forces=(sim.r[:nbe] / DT).tolist(),  # N/m per bond element of the last step: (n, n2, t)
                 modes=sorted(set(sim.bond_table().break_mode) - {""}), converged=converged,
                 load=fs * factor, break_load=fs)
 
