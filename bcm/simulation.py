@@ -87,7 +87,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from . import contacts as ct
-from .solver import _rel_vel, _sweep, apply_impulse, interleaved_order, nlgs, side_inverse
+from .solver import _rel_vel, _sweep, apply_impulse, interleaved_order, nlgs, pack_bodies, side_inverse
 
 
 class SimulationError(RuntimeError):
@@ -227,11 +227,7 @@ def lmgc90_post_sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, in
     The bond elements are one-point units (rows 0 normal, 2 tangential). The sweep is not counted
     in the step's ``sweeps``, as LMGC90 does not count its post pass. Returns how many."""
     nb = vel.shape[0]
-    bod = np.zeros((nb, 8))
-    for b in range(nb):
-        for d in range(3):
-            bod[b, d] = vel[b, d]
-            bod[b, 3 + d] = inv_m[b, d]
+    bod = pack_bodies(vel, inv_m)
     one = np.empty(1, dtype=np.int64)
     hint = np.full(ne, -1, dtype=np.int64)
     nbrk = 0

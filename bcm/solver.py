@@ -329,6 +329,19 @@ def _sweep(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, relax, measur
 
 
 @njit(cache=True)
+def pack_bodies(vel, inv_m):
+    """The (nb, 8) body array the sweeps work on (:func:`_sweep`): velocity (vx, vy, ω) in
+    columns 0-2, the diagonal of the (effective) inverse mass in columns 3-5."""
+    nb = vel.shape[0]
+    bod = np.zeros((nb, 8))
+    for b in range(nb):
+        for d in range(3):
+            bod[b, d] = vel[b, d]
+            bod[b, 3 + d] = inv_m[b, d]
+    return bod
+
+
+@njit(cache=True)
 def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max_sweeps, check_every, bound, vscale, relax, accel=0):
     """Run NLGS sweeps in place on ``r`` and ``vel`` (``vel`` must already
     include the warm-start impulses ``r``).
@@ -360,14 +373,9 @@ def nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, vel, inv_m, tol, max
     bad_element >= 0 names the first element whose impulse became non-finite.
     """
     # the sweeps work on one (nb, 8) array of velocity and inverse mass per body (see _sweep)
-    nb = vel.shape[0]
-    bod = np.zeros((nb, 8))
-    for b in range(nb):
-        for d in range(3):
-            bod[b, d] = vel[b, d]
-            bod[b, 3 + d] = inv_m[b, d]
+    bod = pack_bodies(vel, inv_m)
     out = _nlgs(ne, order, ea, eb, npts, J, W, Wi, gv, coh, mu, r, bod, tol, max_sweeps, check_every, bound, vscale, relax, accel)
-    for b in range(nb):
+    for b in range(vel.shape[0]):
         for d in range(3):
             vel[b, d] = bod[b, d]
     return out
