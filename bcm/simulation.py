@@ -57,10 +57,10 @@ breaking rules and the network snapshots share).
   5309–5382): no slip is needed to slide, a stick prediction outside the cone
   suffices, and at the tensile threshold with no opening velocity (the tie at
   -f_c) an exact zero ``vvlocfreen`` reads noctc, so the point loses (in floating
-  point that tie, like one on the cone's edge, is decided by round-off). The statuses are
-  those of one more NLGS sweep after convergence, which also updates the
-  impulses, as LMGC90's ``solve_nlgs(i_post)`` (:func:`lmgc90_post_sweep`).
-  Stray vertex contacts of the first step, which
+  point that tie, like one on the cone's edge, is decided by round-off). The
+  statuses are those of one more NLGS sweep after convergence, which also
+  updates the impulses, as LMGC90's ``solve_nlgs(i_post)``
+  (:func:`lmgc90_post_sweep`). Stray vertex contacts of the first step, which
   LMGC90 also makes cohesive, stay frictional, as the peer driver sets them
   (docs/peers.md).
 * ``point-plastic``: the point law's units and cones, with the plastic rule for
