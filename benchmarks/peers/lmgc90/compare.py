@@ -32,10 +32,10 @@ from bcm.brazilian import CrushParams, crush  # noqa: E402
 from bcm.tessellation import generate  # noqa: E402
 
 
-def params_for(mu, step, tol, max_sweeps, max_steps, bvf, order="interleaved", loading="velocity", law="point"):
+def params_for(mu, step, tol, max_sweeps, max_steps, bvf, order="interleaved", loading="velocity"):
     """``step``: the platen step (d) under velocity loading, the load step (Δ(F/d)/σc) under spring loading."""
     kw = dict(strain_step=step) if loading == "velocity" else dict(load_step=step)
-    return CrushParams(sigma_c=1e7, mu_s=mu, bond_law=law, platen_friction=0.3, loading=loading,
+    return CrushParams(sigma_c=1e7, mu_s=mu, bond_law="point", platen_friction=0.3, loading=loading,
                        tol=tol, max_sweeps=max_sweeps, accel="none", max_steps=max_steps,
                        break_velocity_factor=bvf, order=order, **kw)
 
