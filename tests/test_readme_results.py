@@ -1,0 +1,88 @@
+"""The README's comparison tables state the committed results: each of our numbers agrees with the
+committed figure table (`results/tables/figN.csv`) to the digits the README prints, and each
+paper value is the one the figures draw (`figlib.PAPER`).
+
+A number printed with k decimals must lie within half a unit of its k-th decimal of the table's
+value; a figure table that is not committed yet (a figure still being computed) skips its test.
+"""
+import re
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from conftest import md_table_rows
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
+import figlib  # noqa: E402
+
+NUMBER = re.compile(r"[−-]?\d+(?:\.\d+)?")
+
+
+def numbers(cell):
+    """The numbers of a cell such as ``0.693 [0.624, 0.763]``, as (value, decimals) pairs."""
+    out = []
+    for s in NUMBER.findall(cell):
+        s = s.replace("−", "-")
+        out.append((float(s), len(s.split(".")[1]) if "." in s else 0))
+    return out
+
+
+def assert_printed(cell, *values):
+    """``cell`` prints ``values`` in order, each rounded to the decimals it is printed with."""
+    got = numbers(cell)
+    assert len(got) == len(values), f"{cell!r}: {len(got)} numbers, expected {len(values)}"
+    for (printed, dec), true in zip(got, values):
+        assert abs(printed - true) <= 0.5 * 10.0 ** -dec * (1 + 1e-9), (
+            f"README cell {cell!r} prints {printed}, the table holds {true:.6g}")
+
+
+def table(fig):
+    path = ROOT / "results" / "tables" / f"{fig}.csv"
+    if not path.exists():
+        pytest.skip(f"{path.relative_to(ROOT)} is not committed yet")
+    return pd.read_csv(path)
+
+
+def rows_by_label(header):
+    return {r[0]: r[1:] for r in md_table_rows(README, header)}
+
+
+def test_fig6_table_states_the_committed_fig6():
+    t = table("fig6").set_index("mu_s")
+    rows = rows_by_label("| | μs = 0 | μs = 1 | ratio |")
+    paper, ours = rows["paper"], rows["ours, 95 % interval"]
+    assert_printed(paper[0], figlib.PAPER["sp_mu0"])
+    assert_printed(paper[1], figlib.PAPER["sp_mu1"])
+    assert_printed(paper[2], figlib.PAPER["sp_mu1"] / figlib.PAPER["sp_mu0"])
+    for cell, mu in zip(ours[:2], (0.0, 1.0)):
+        r = t.loc[mu]
+        assert_printed(cell, r["mean"], r.ci_lo, r.ci_hi)
+    assert_printed(ours[2], t.loc[1.0, "mean"] / t.loc[0.0, "mean"])
+
+
+def test_fig9_table_states_the_committed_fig9():
+    t = table("fig9")
+    fits = t[t.kind == "fit"].set_index("fit")
+    rows = rows_by_label("| | b at λ = 0.8, all")
+    paper, ours = rows["paper"], rows["ours, 95 % interval"]
+    assert_printed(paper[0], figlib.PAPER["b_lam08"])
+    assert_printed(paper[1], figlib.PAPER["b_lam0"])
+    for cell, fit in zip(ours, ("lam0.8_all", "lam0_const_d_b")):
+        r = fits.loc[fit]
+        assert_printed(cell, r.b, r.b_lo, r.b_hi)
+    header = next(line for line in README.splitlines() if line.startswith("| | b at λ = 0.8, all"))
+    assert f"all {int(fits.loc['lam0.8_all', 'points'])} points" in header
+
+
+def test_assert_printed_catches_a_stale_number():
+    """The check fails on a number off by more than its last printed digit allows."""
+    assert_printed("0.693 [0.624, 0.763]", 0.69307, 0.62361, 0.76252)
+    with pytest.raises(AssertionError):
+        assert_printed("0.693 [0.624, 0.763]", 0.6941, 0.62361, 0.76252)
+    with pytest.raises(AssertionError):
+        assert_printed("14.6 [11.7]", 14.6, 11.7, 17.5)
+    assert numbers("−0.010") == [(-0.01, 3)]
