@@ -109,9 +109,12 @@ fig7:
   seed: 1001
   samples: 30
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
-  lever:   # see fig6.lever; validated on the first 20 disks of each lambda
+  # Adopted: on the first 20 disks of each lambda it moves every statistic by <= 0.18 of its
+  # half-interval and each mean by -0.41 ... -0.58 %, worst disk 4.36 %, at 0.39x the CPU
+  # (results/tables/lever_fig7.csv, results/levers.md). Fig 7 is drawn from the lever's crushes.
+  lever:
     crush: {tol: 3.0e-7, max_sweeps: 10000}
-    adopted: false
+    adopted: true
 
 # Fig 8: normal-force network just before rupture.
 fig8:
