@@ -31,7 +31,7 @@ def with_lever(config, fig, **lever):
 
 # ---------------------------------------------------------------- the plan
 def test_lever_sets_pair_the_figures_reference_crushes_with_the_lever(config):
-    plan = Plan(config)
+    plan = Plan(with_lever(config, "fig7", adopted=False))
     sets = plan.lever_sets["fig7"]
     # by default the contract's least: 20 disks per lambda of Fig 7's 30, all 11 of each Fig 9 point
     assert len(sets["reference"]) == len(sets["lever"]) == 20 * len(config["fig7"]["lam"])
