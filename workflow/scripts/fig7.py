@@ -21,6 +21,7 @@ t = figlib.fig7_table(df, st)
 fig, ax = plt.subplots(1, 3, figsize=(14, 4.2))
 ends = [t.lam.min(), t.lam.max()]
 colours = {ends[0]: "tab:red", ends[1]: "tab:blue"}
+ps_min = 1.0  # the smallest plotted survival probability: the fits are shown down to a third of it
 for lam in ends:
     g = df[df.lam == lam]
     x = g[figlib.failed(g)].sigma_p.to_numpy()
@@ -28,9 +29,11 @@ for lam in ends:
     if len(x):
         xs, ps = figlib.median_rank_survival(x, len(g))
         ax[0].loglog(xs / 1e6, ps, "o", color=colours[lam], mfc="none", label=rf"$\lambda$ = {lam:g} ({len(x)}/{len(g)} failed)")
+        ps_min = min(ps_min, ps.min())
     if np.isfinite(r.m):
         s = np.geomspace(max(x.min() * 0.7, 1e-12), x.max() * 1.3, 200) if len(x) else np.array([])
         ax[0].loglog(s / 1e6, np.exp(-((s / r.sigma_w) ** r.m)), "-", color=colours[lam], label=rf"Weibull $m$ = {r.m:.1f}")
+ax[0].set_ylim(ps_min / 3, 1.5)
 ax[0].set_xlabel(r"$\sigma_a$ (MPa)")
 ax[0].set_ylabel(r"$P_s$")
 ax[0].legend(fontsize=7)
