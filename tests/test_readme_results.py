@@ -78,6 +78,17 @@ def test_fig9_table_states_the_committed_fig9():
     assert f"all {int(fits.loc['lam0.8_all', 'points'])} points" in header
 
 
+def test_fig7_table_states_the_committed_fig7():
+    t = table("fig7").set_index("lam")
+    rows = rows_by_label("| | m at λ = 0 |")
+    paper, ours = rows["paper"], rows["ours, 95 % interval"]
+    assert_printed(paper[0], figlib.PAPER["m_lam0"])
+    assert_printed(paper[1], figlib.PAPER["m_lam08"])
+    for cell, lam in zip(ours, (0.0, 0.8)):
+        r = t.loc[lam]
+        assert_printed(cell, r.m, r.m_lo, r.m_hi)
+
+
 def test_assert_printed_catches_a_stale_number():
     """The check fails on a number off by more than its last printed digit allows."""
     assert_printed("0.693 [0.624, 0.763]", 0.69307, 0.62361, 0.76252)
