@@ -181,10 +181,10 @@ readings:
     "bond_law=point-plastic": "converged in the load step at mu_s = 0 (-0.11 %), less at 0.3 (-0.40 %) (docs/model.md, Bond laws and the load step)"
     "pole=vertex": "one contact point per platen: at mu_s = 0 the pole cell spins at no cost and sigma_p falls to 0.006 sigma_c (results/readings.md, screen)"
     "platen_friction=0.0": "frictionless platens: 0.91-0.98 of the config's sigma_p under side-plastic (results/readings.md, factor effects)"
-    "regime=lmgc90_v2e-5": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p grows with the platen step (12-21x the spring loading's under side-plastic)"
-    "regime=lmgc90_v2e-6": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step"
-    "regime=lmgc90_v2e-7": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step"
-    "regime=lmgc90_v2e-8": "imposed platen velocity at the paper's 3000-sweep cap, where every peak step of the peer disks ends unconverged (docs/peers.md); sigma_p moves with the platen step (0.08-0.52x the spring loading's under side-plastic)"
+    "regime=lmgc90_v2e-5": "imposed platen velocity at the paper's tol 1.666e-4 and 3000-sweep cap: the peak is an early load step, some of them ended at the cap (results/readings.md, The peak step); sigma_p grows with the platen step (12-22x the spring loading's under side-plastic)"
+    "regime=lmgc90_v2e-6": "imposed platen velocity at the paper's tol 1.666e-4 and 3000-sweep cap: the peak is an early load step, some of them ended at the cap (results/readings.md, The peak step); sigma_p moves with the platen step"
+    "regime=lmgc90_v2e-7": "imposed platen velocity at the paper's tol 1.666e-4 and 3000-sweep cap: the peak is an early load step, some of them ended at the cap (results/readings.md, The peak step); sigma_p moves with the platen step"
+    "regime=lmgc90_v2e-8": "imposed platen velocity at the paper's tol 1.666e-4 and 3000-sweep cap: the peak is an early load step (results/readings.md, The peak step; at tol 1e-6 every peak step of the peer disks ends at the cap, docs/peers.md); sigma_p moves with the platen step (0.09-0.52x the spring loading's under side-plastic)"
   # overrides of the crush block for every crush of the study: side-plastic peaks reach 17 sigma_c
   # (results/readings.md), far above the paper reading's censoring load
   crush: {max_stress_ratio: 30.0}
