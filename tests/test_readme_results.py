@@ -4,8 +4,14 @@ paper value is the one the figures draw (`figlib.PAPER`).
 
 A number printed with k decimals must lie within half a unit of its k-th decimal of the table's
 value; a figure table that is not committed yet (a figure still being computed) skips its test.
+The tables are read from git's index when this is a git checkout, so that a smoke run, which
+writes its own tables over the committed ones, does not count; stage a new run's tables to test
+the README against them.
 """
+import io
 import re
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -41,10 +47,15 @@ def assert_printed(cell, *values):
 
 
 def table(fig):
-    path = ROOT / "results" / "tables" / f"{fig}.csv"
-    if not path.exists():
-        pytest.skip(f"{path.relative_to(ROOT)} is not committed yet")
-    return pd.read_csv(path)
+    rel = f"results/tables/{fig}.csv"
+    if shutil.which("git") and (ROOT / ".git").exists():
+        staged = subprocess.run(["git", "show", f":{rel}"], cwd=ROOT, capture_output=True, text=True)
+        if staged.returncode != 0:
+            pytest.skip(f"{rel} is not committed yet")
+        return pd.read_csv(io.StringIO(staged.stdout))
+    if not (ROOT / rel).exists():
+        pytest.skip(f"{rel} is not in this copy")
+    return pd.read_csv(ROOT / rel)
 
 
 def rows_by_label(header):
