@@ -58,17 +58,20 @@ def table(fig):
     return pd.read_csv(ROOT / rel)
 
 
-def rows_by_label(header):
-    return {r[0]: r[1:] for r in md_table_rows(README, header)}
+def ours_beside_the_paper(header, *paper):
+    """The "ours" row of the README table under ``header``, once its "paper" row is checked to
+    print ``paper``."""
+    rows = {r[0]: r[1:] for r in md_table_rows(README, header)}
+    assert len(rows["paper"]) == len(paper), rows["paper"]
+    for cell, value in zip(rows["paper"], paper):
+        assert_printed(cell, value)
+    return rows["ours, 95 % interval"]
 
 
 def test_fig6_table_states_the_committed_fig6():
     t = table("fig6").set_index("mu_s")
-    rows = rows_by_label("| | μs = 0 | μs = 1 | ratio |")
-    paper, ours = rows["paper"], rows["ours, 95 % interval"]
-    assert_printed(paper[0], figlib.PAPER["sp_mu0"])
-    assert_printed(paper[1], figlib.PAPER["sp_mu1"])
-    assert_printed(paper[2], figlib.PAPER["sp_mu1"] / figlib.PAPER["sp_mu0"])
+    p = figlib.PAPER
+    ours = ours_beside_the_paper("| | μs = 0 | μs = 1 | ratio |", p["sp_mu0"], p["sp_mu1"], p["sp_mu1"] / p["sp_mu0"])
     for cell, mu in zip(ours[:2], (0.0, 1.0)):
         r = t.loc[mu]
         assert_printed(cell, r["mean"], r.ci_lo, r.ci_hi)
@@ -78,10 +81,7 @@ def test_fig6_table_states_the_committed_fig6():
 def test_fig9_table_states_the_committed_fig9():
     t = table("fig9")
     fits = t[t.kind == "fit"].set_index("fit")
-    rows = rows_by_label("| | b at λ = 0.8, all")
-    paper, ours = rows["paper"], rows["ours, 95 % interval"]
-    assert_printed(paper[0], figlib.PAPER["b_lam08"])
-    assert_printed(paper[1], figlib.PAPER["b_lam0"])
+    ours = ours_beside_the_paper("| | b at λ = 0.8, all", figlib.PAPER["b_lam08"], figlib.PAPER["b_lam0"])
     for cell, fit in zip(ours, ("lam0.8_all", "lam0_const_d_b")):
         r = fits.loc[fit]
         assert_printed(cell, r.b, r.b_lo, r.b_hi)
@@ -91,10 +91,7 @@ def test_fig9_table_states_the_committed_fig9():
 
 def test_fig7_table_states_the_committed_fig7():
     t = table("fig7").set_index("lam")
-    rows = rows_by_label("| | m at λ = 0 |")
-    paper, ours = rows["paper"], rows["ours, 95 % interval"]
-    assert_printed(paper[0], figlib.PAPER["m_lam0"])
-    assert_printed(paper[1], figlib.PAPER["m_lam08"])
+    ours = ours_beside_the_paper("| | m at λ = 0 |", figlib.PAPER["m_lam0"], figlib.PAPER["m_lam08"])
     for cell, lam in zip(ours, (0.0, 0.8)):
         r = t.loc[lam]
         assert_printed(cell, r.m, r.m_lo, r.m_hi)
