@@ -96,9 +96,10 @@ def figure(nrows, ncols, size):
 
 
 def save_figure(fig, *paths):
+    """``fig`` at each path, bit-identical for the same figure (a PDF carries no creation date)."""
     ensure_parent(*paths)
     for p in paths:
-        fig.savefig(p, dpi=150)
+        fig.savefig(p, dpi=150, metadata={"CreationDate": None} if str(p).endswith(".pdf") else None)
 
 
 def fmt(x, spec=".3g"):

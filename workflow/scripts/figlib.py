@@ -64,8 +64,9 @@ def plain_log_ticks(axis):
 
 
 def save(fig, snakemake):
+    """PNG and PDF of ``fig``, bit-identical for the same figure: the PDF carries no creation date."""
     fig.savefig(snakemake.output.png, bbox_inches="tight")
-    fig.savefig(snakemake.output.pdf, bbox_inches="tight")
+    fig.savefig(snakemake.output.pdf, bbox_inches="tight", metadata={"CreationDate": None})
     plt.close(fig)
 
 
