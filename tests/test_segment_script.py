@@ -14,6 +14,9 @@ echo "Finished jobid: 1 (Rule: tessellate)"
 if [ -n "${FAKE_SLEEP:-}" ]; then
   # a long job: on SIGTERM finish the one in flight (unless told to ignore it) and exit 1
   [ -n "${FAKE_IGNORE_TERM:-}" ] && trap '' TERM || trap 'echo "Finished jobid: 3 (Rule: crush)"; exit 1' TERM
+  # a running job that ignores SIGTERM too, as a crush in flight may
+  bash -c "trap '' TERM; for _ in $(seq 600); do sleep 0.1; done" &
+  echo $! > "$FAKE_SLEEP.job"
   touch "$FAKE_SLEEP"
   for _ in $(seq 600); do sleep 0.1; done
 fi
@@ -42,6 +45,14 @@ def tree(tmp_path):
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=work, env=env,
                             capture_output=True, text=True, check=True).stdout.strip()
     return work, env, commit
+
+
+def running(pid):
+    """Whether process ``pid`` exists and is not a zombie (Linux /proc)."""
+    try:
+        return "State:\tZ" not in Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return False
 
 
 def _segment(work, env, *args, rc=0):
@@ -116,3 +127,9 @@ def test_a_stopped_segment_still_writes_its_line(tree, tmp_path, ignore_term, rc
     segments = Path(env["SNAKEMAKE_OUTPUT_CACHE"]).parent / "segments.tsv"
     row = segments.read_text().splitlines()[1].split("\t")
     assert row[0] == commit and row[4:] == [rc, jobs, "fig9 (stopped by SIGTERM)"]
+    if ignore_term:  # killed after the grace period: its running job went with it
+        job = int(Path(f"{started}.job").read_text())
+        deadline = time.monotonic() + 5
+        while running(job):
+            assert time.monotonic() < deadline, "the job of a killed Snakemake is still running"
+            time.sleep(0.05)

@@ -10,8 +10,8 @@
 # is kept beside it (segment_<start>.log). results/PROVENANCE.md lists these lines.
 #
 # Stopped by SIGTERM, SIGINT or SIGHUP, it passes the signal on to Snakemake (which stops its
-# jobs and keeps what has finished), waits for it (SIGKILL after BCM_STOP_GRACE seconds, 60 by
-# default) and still writes its line, with the signal named after the arguments.
+# jobs and keeps what has finished), waits for it (SIGKILL to it and its jobs after BCM_STOP_GRACE
+# seconds, 60 by default) and still writes its line, with the signal named after the arguments.
 set -u
 : "${SNAKEMAKE_OUTPUT_CACHE:?set SNAKEMAKE_OUTPUT_CACHE to the cache directory of the run (outside the work tree)}"
 cd "$(dirname "$0")/.."
@@ -23,8 +23,12 @@ start=$(date -u +%FT%TZ)
 log=$(dirname "$segments")/segment_$(date -u +%Y%m%dT%H%M%S).log
 t0=$SECONDS
 stopped_by=""
-snakemake -c2 "$@" >"$log" 2>&1 &
+# its own process group (job control on), so that a Snakemake killed after the grace period
+# takes its running jobs with it instead of leaving them to finish as orphans
+set -m
+snakemake -c2 "$@" >"$log" 2>&1 </dev/null &
 pid=$!
+set +m
 stop() {
   stopped_by=$1
   kill -TERM "$pid" 2>/dev/null
@@ -38,7 +42,7 @@ if [ -n "$stopped_by" ]; then
   # the trap ended `wait` early: give Snakemake its grace period, then its exit code
   grace=$((SECONDS + ${BCM_STOP_GRACE:-60}))
   while kill -0 "$pid" 2>/dev/null && [ "$SECONDS" -lt "$grace" ]; do sleep 1; done
-  kill -0 "$pid" 2>/dev/null && kill -KILL "$pid" 2>/dev/null
+  kill -0 "$pid" 2>/dev/null && kill -KILL -- -"$pid" 2>/dev/null
   wait "$pid"
   rc=$?
 fi
