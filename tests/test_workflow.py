@@ -63,7 +63,7 @@ def test_chain_writes_every_figure_and_table(wf):
         for p in (f"results/figures/{f}.png", f"results/figures/{f}.pdf", f"results/tables/{f}.csv"):
             assert (wf / p).stat().st_size > 0, p
     text = (wf / "results/summary.md").read_text()
-    assert "| quantity | ours | interval | paper |" in text and "Weibull m" in text
+    assert "| quantity | paper | ours |" in text and "Weibull m" in text
     # the cost table counts every crush of the plan once (39 in the smoke config), under the figures
     cost = pd.read_csv(wf / "results/tables/run_cost.csv")
     assert cost.crushes.sum() == 39 and set(cost.figure) <= set(FIGS) and (cost.wall_hours > 0).all()
@@ -273,10 +273,10 @@ def test_smoke_chain_runs_a_tiny_readings_study(wf):
     assert (t.peak_step_median >= 1).all() and t.peak_at_cap.between(0, t.n).all()
     assert "## The peak step" in text and "| peak step at the sweep cap |" in text
     summary = (wf / "results/summary.md").read_text()
-    assert "| why it is not the config's reading |" in summary and "## Fig 7: the Weibull modulus m(λ)" in summary
+    assert "why it is not the config's reading |" in summary and "## Fig 7: the Weibull modulus m(λ)" in summary
     assert (wf / "results/figures/readings.png").stat().st_size > 0
     summary = (wf / "results/summary.md").read_text()
-    assert "## The reading" in summary and "bond law **side-plastic**" in summary
+    assert "## Headline numbers" in summary and "bond law **side-plastic**" in summary
     # what the Fig 6 mean is over is said as computed (it leaves the censored disks out)
     assert "never dropped" not in summary and "Fig 6 means are over the disks that failed only" in summary
 

@@ -7,25 +7,120 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(snakemake.input.lib)))
 import figlib  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+import scipy.stats  # noqa: E402
 
 ci = snakemake.params.stats["ci"]
 t6, t7, t9 = (pd.read_csv(p) for p in snakemake.input.tables)
 agg6 = pd.read_parquet(snakemake.input.fig6)
 P = figlib.PAPER
+cfg = agg6.iloc[0]
+# The reading: the config's choice of the model's open factors, and what the readings study
+# (results/readings.md, reduced sizes) measures for it and for the reading closest to the paper.
+mine = dict(bond_law=cfg.p_bond_law, pole=cfg.tess_pole, platen_friction=float(cfg.p_platen_friction),
+            regime="spring" if cfg.p_loading == "spring" else None)
+FACTORS = ("bond_law", "pole", "platen_friction", "regime")
+caveats = snakemake.params.caveats
+rd_path = snakemake.params.readings
+rd = pd.read_csv(rd_path) if os.path.exists(rd_path) and os.path.getsize(rd_path) > 0 else None
+
+
+def fmt(v, lo=np.nan, hi=np.nan):
+    """``v [lo, hi]`` to 3 significant digits; the interval left out where there is none."""
+    if not np.isfinite(v):
+        return "–"
+    return f"{v:.3g}" + (f" [{lo:.3g}, {hi:.3g}]" if np.isfinite(lo) and np.isfinite(hi) else "")
+
+
+def same_level(f, level):
+    ours = mine[f] if f != "regime" else (mine["regime"] or "")
+    if f == "platen_friction":
+        return bool(np.isclose(float(level), float(ours)))
+    return level == ours
+
+
+def caveat(f, level):
+    if f == "platen_friction":
+        return next((v for k, v in caveats.items() if k.startswith(f + "=")
+                     and np.isclose(float(k.split("=", 1)[1]), float(level))), None)
+    return caveats.get(f"{f}={level}")
+
+
+def reading_label(r):
+    """A reading by the factors in which it differs from the config's, e.g. ``point, regime
+    lmgc90_v2e-8 (screen)``; the stage of the readings study in brackets."""
+    diff = [f"{f} {float(r[f]):g}" if f == "platen_friction" else (r[f] if f == "bond_law" else f"{f} {r[f]}")
+            for f in FACTORS if not same_level(f, r[f])]
+    return f"{', '.join(diff) if diff else 'the config’s reading'} ({r.stage})"
+
+
+def why_not(r):
+    """The one-line reasons a reading is not the config's: one per factor where the two differ,
+    from config readings.caveats ("<factor>=<level>": reason)."""
+    out = []
+    for f in FACTORS:
+        if not same_level(f, r[f]):
+            level = f"{float(r[f]):g}" if f == "platen_friction" else r[f]
+            out.append(f"{f} {level}: {caveat(f, r[f]) or 'no reason recorded (config readings.caveats)'}")
+    return "; ".join(out) if out else "the config's reading"
+
+
+def readings_of(q):
+    """This config's reading and the one closest to the paper (smallest |log(value/paper)|) for
+    quantity ``q`` of the readings study, or None where the study does not measure it."""
+    if rd is None:
+        return None, None
+    g = rd[(rd.quantity == q) & np.isfinite(rd.value) & (rd.value > 0)]
+    if not len(g):
+        return None, None
+    is_mine = np.ones(len(g), bool)
+    for f in FACTORS:
+        is_mine &= np.array([same_level(f, v) for v in g[f]])
+    own = g[is_mine & (g.stage == "headline").to_numpy()]
+    if not len(own):
+        own = g[is_mine]
+    best = g.loc[(np.log(g.value / g.paper)).abs().idxmin()]
+    return (own.iloc[0] if len(own) else None), best
+
+
+def paired_ratio(df, mu_hi, mu_lo):
+    """<sigma_p>(mu_hi) / <sigma_p>(mu_lo) over the disks that failed at both (paired by sample),
+    with a bootstrap interval of the disks; and how many disks it is over."""
+    a = df[np.isclose(df.mu_s_set, mu_lo)].set_index("sample")
+    b = df[np.isclose(df.mu_s_set, mu_hi)].set_index("sample")
+    both = a.index.intersection(b.index)
+    keep = (figlib.failed(a.loc[both]) & figlib.failed(b.loc[both])).to_numpy()
+    x = a.loc[both].sigma_p_over_sigma_c.to_numpy()[keep]
+    y = b.loc[both].sigma_p_over_sigma_c.to_numpy()[keep]
+    if len(x) < 2:
+        return np.nan, np.nan, np.nan, len(x), len(both)
+    rng = np.random.default_rng(snakemake.params.stats["seed"])
+    idx = rng.integers(0, len(x), (snakemake.params.stats["n_boot"], len(x)))
+    boots = y[idx].mean(axis=1) / x[idx].mean(axis=1)
+    lo, hi = np.quantile(boots, [(1 - ci) / 2, (1 + ci) / 2])
+    return float(y.mean() / x.mean()), float(lo), float(hi), len(x), len(both)
+
+
 rows = []
 
 
-def row(name, ours, lo, hi, paper, note=""):
+def row(name, q, ours, lo, hi, paper, note=""):
+    """One headline number: ours, the paper's, and the readings study's (key ``q``) beside them."""
     if not np.isfinite(ours):
         verdict = "no estimate (see note)"
     elif np.isfinite(lo) and np.isfinite(hi):
         verdict = "yes" if lo <= paper <= hi else ("no: paper below" if paper < lo else "no: paper above")
     else:
         verdict = "no interval"
-    rows.append((name, ours, lo, hi, paper, verdict, note))
+    own, best = readings_of(q) if q else (None, None)
+    rows.append(dict(name=name, ours=ours, lo=lo, hi=hi, paper=paper, verdict=verdict, note=note,
+                     reduced=fmt(own.value, own.lo, own.hi) if own is not None else "–",
+                     closest=figlib.md_cell(reading_label(best)) if best is not None else "–",
+                     closest_value=fmt(best.value, best.lo, best.hi) if best is not None else "–",
+                     why=why_not(best) if best is not None else "the readings study does not measure it"))
 
 
 for mu, key in ((0.0, "sp_mu0"), (1.0, "sp_mu1")):
+    name = f"⟨σp⟩/σc at μs = {mu:g} (Fig 6)"
     r = t6[np.isclose(t6.mu_s, mu)]
     if len(r):
         r = r.iloc[0]
@@ -36,37 +131,31 @@ for mu, key in ((0.0, "sp_mu0"), (1.0, "sp_mu1")):
             note += f"; mean LP bound {r.limit_mean_bounded:.2f}"
         if r.limit_n_unbounded:
             note += f"; LP unbounded for {int(r.limit_n_unbounded)}"
-        row(f"<sigma_p>/sigma_c at mu_s = {mu:g} (Fig 6)", r["mean"], r.ci_lo, r.ci_hi, P[key], note)
+        row(name, key, r["mean"], r.ci_lo, r.ci_hi, P[key], note)
     else:
-        row(f"<sigma_p>/sigma_c at mu_s = {mu:g} (Fig 6)", np.nan, np.nan, np.nan, P[key], "mu_s not in this config")
-for lam, key in ((0.0, "m_lam0"), (0.8, "m_lam08")):
+        row(name, key, np.nan, np.nan, np.nan, P[key], "mu_s not in this config")
+ratio, lo, hi, n_pair, n_both = (paired_ratio(agg6, 1.0, 0.0) if {"mu_s_set", "sample"} <= set(agg6.columns)
+                                 else (np.nan,) * 3 + (0, 0))
+row("⟨σp⟩(μs = 1)/⟨σp⟩(μs = 0) (Fig 6)", "mu_ratio", ratio, lo, hi, P["sp_mu1"] / P["sp_mu0"],
+    f"paired by disk, the {n_pair} of {n_both} disks that failed at both; bootstrap interval" if n_both
+    else "mu_s = 0 and 1 not both in this config")
+for lam, key, q in ((0.0, "m_lam0", "m_lam0"), (0.8, "m_lam08", "m_lam0.8")):
+    name = f"Weibull m at λ = {lam:g} (Fig 7)"
     r = t7[np.isclose(t7.lam, lam)]
     if len(r):
         r = r.iloc[0]
-        row(f"Weibull m at lambda = {lam:g} (Fig 7)", r.m, r.m_lo, r.m_hi, P[key],
-            f"N = {int(r.n)} ({int(r.n_failed)} failed); MLE {r.m_mle:.2f} x (N-2)/(N-0.68)")
+        row(name, q, r.m, r.m_lo, r.m_hi, P[key], f"N = {int(r.n)} ({int(r.n_failed)} failed); MLE {r.m_mle:.2f} x (N-2)/(N-0.68)")
     else:
-        row(f"Weibull m at lambda = {lam:g} (Fig 7)", np.nan, np.nan, np.nan, P[key], "lambda not in this config")
+        row(name, q, np.nan, np.nan, np.nan, P[key], "lambda not in this config")
 fits = t9[t9.kind == "fit"].set_index("fit")
-for lab, key, name in (("lam0.8_all", "b_lam08", "b at lambda = 0.8, all (d, d0) combinations (Fig 9a)"),
-                       ("lam0_const_d_b", "b_lam0", "b at lambda = 0, constant d (Fig 9b)")):
+for lab, key, q, name in (("lam0.8_all", "b_lam08", "b_lam0.8", "b at λ = 0.8, all (d, d0) (Fig 9a)"),
+                          ("lam0_const_d_b", "b_lam0", None, "b at λ = 0, constant d (Fig 9b)")):
     if lab in fits.index:
         r = fits.loc[lab]
-        row(name, r.b, r.b_lo, r.b_hi, P[key], f"{int(r.points)} n_v points in the fit; bootstrap interval")
+        row(name, q, r.b, r.b_lo, r.b_hi, P[key], f"{int(r.points)} n_v points in the fit; bootstrap interval")
     else:
-        row(name, np.nan, np.nan, np.nan, P[key], "not in this config")
-# sigma_p = sigma_w Gamma(1 + 1/m): ours is the ratio <sigma_p> / (sigma_w Gamma(1+1/m)); the paper: 1.
-for _, r in t7.iterrows():
-    ratio = r.sigma_p_mean / r.sigma_p_pred if np.isfinite(r.sigma_p_pred) else np.nan
-    # interval from the sigma_w interval and the sampling error of the mean
-    se = r.sigma_p_std / math.sqrt(max(r.n_failed, 1)) if np.isfinite(r.sigma_p_std) else np.nan
-    z = 1.959963984540054 if abs(ci - 0.95) < 1e-9 else __import__("scipy.stats").stats.norm.ppf(0.5 + ci / 2)
-    lo = (r.sigma_p_mean - z * se) / (r.sigma_w_hi * math.gamma(1 + 1 / r.m)) if np.isfinite(se) else np.nan
-    hi = (r.sigma_p_mean + z * se) / (r.sigma_w_lo * math.gamma(1 + 1 / r.m)) if np.isfinite(se) else np.nan
-    row(f"<sigma_p> / (sigma_w Gamma(1+1/m)) at lambda = {r.lam:g} (Fig 7c, Eq. 4)", ratio, lo, hi, 1.0,
-        "paper: 'excellent agreement', i.e. 1")
+        row(name, q, np.nan, np.nan, np.nan, P[key], "not in this config")
 
-cfg = agg6.iloc[0]
 lines = [
     "# Summary: ours vs Nguyen et al. (2015)",
     "",
@@ -76,12 +165,39 @@ lines = [
     f"Fig 6 run settings: load_step {cfg.p_load_step:g}, tol {cfg.p_tol:g}, max_stress_ratio {cfg.p_max_stress_ratio:g}, "
     f"loading {cfg.p_loading}, platen friction {cfg.p_platen_friction:g}.",
     "",
-    "| quantity | ours | interval | paper | paper's value in our interval? | note |",
-    "|---|---|---|---|---|---|",
+    "## Headline numbers",
+    "",
+    f"These figures use bond law **{mine['bond_law']}**, pole **{mine['pole']}**, platen friction "
+    f"**{mine['platen_friction']:g}** and {'the converged spring loading' if mine['regime'] else 'imposed velocity'} "
+    "(config/config.yaml argues each). Beside each of our numbers: the paper's; the same reading "
+    "in the readings study (results/readings.md, reduced disks); the reading of that study closest "
+    "to the paper (the smallest |log(value/paper)|), named by the factors in which it differs from "
+    "the config's, and why it is not the config's reading (config/config.yaml, readings.caveats).",
+    "",
+    "| quantity | paper | ours | paper in our interval? | this reading, reduced disks | closest reading | its value | why it is not the config's reading |",
+    "|---|---|---|---|---|---|---|---|",
 ]
-for name, ours, lo, hi, paper, verdict, note in rows:
-    iv = f"[{lo:.3g}, {hi:.3g}]" if np.isfinite(lo) and np.isfinite(hi) else "n/a"
-    lines.append(f"| {name} | {ours:.3g} | {iv} | {paper:g} | {verdict} | {note} |")
+for r in rows:
+    lines.append(f"| {r['name']} | {r['paper']:g} | {fmt(r['ours'], r['lo'], r['hi'])} | {r['verdict']} | "
+                 f"{r['reduced']} | {r['closest']} | {r['closest_value']} | {r['why']} |")
+if rd is None:
+    lines += ["", "The other readings are measured by `snakemake -c2 readings`; rerun the summary after it."]
+lines += ["", "Notes:", ""] + [f"- {r['name']}: {r['note']}." for r in rows if r["note"]]
+
+# sigma_p = sigma_w Gamma(1 + 1/m): ours is the ratio <sigma_p> / (sigma_w Gamma(1+1/m)); the paper: 1.
+lines += ["", "## Fig 7c: Eq. 4, ⟨σp⟩ = σ_w Γ(1 + 1/m)", "",
+          "The paper finds 'excellent agreement', i.e. a ratio of 1. The interval combines the σ_w interval "
+          "and the sampling error of the mean.", "",
+          "| λ | ⟨σp⟩ / (σ_w Γ(1+1/m)) | interval | 1 in the interval? |", "|---|---|---|---|"]
+z = scipy.stats.norm.ppf(0.5 + ci / 2)
+for _, r in t7.iterrows():
+    ratio = r.sigma_p_mean / r.sigma_p_pred if np.isfinite(r.sigma_p_pred) else np.nan
+    se = r.sigma_p_std / math.sqrt(max(r.n_failed, 1)) if np.isfinite(r.sigma_p_std) else np.nan
+    lo = (r.sigma_p_mean - z * se) / (r.sigma_w_hi * math.gamma(1 + 1 / r.m)) if np.isfinite(se) else np.nan
+    hi = (r.sigma_p_mean + z * se) / (r.sigma_w_lo * math.gamma(1 + 1 / r.m)) if np.isfinite(se) else np.nan
+    inside = "yes" if lo <= 1.0 <= hi else "no" if np.isfinite(lo) and np.isfinite(hi) else "no interval"
+    lines.append(f"| {r.lam:g} | {ratio:.3g} | " + (f"[{lo:.3g}, {hi:.3g}]" if np.isfinite(lo) else "n/a") + f" | {inside} |")
+
 regime = (
     f"Our figures use {'a spring-driven platen (determinate peak)' if cfg.p_loading == 'spring' else 'an imposed platen velocity'}, "
     f"NLGS converged to tol {cfg.p_tol:g} ({cfg.p_norm} norm), load step {cfg.p_load_step:g} sigma_c per step."
@@ -101,70 +217,8 @@ if snakemake.input.work_precision:
     for name, g in wp[wp.knob == "paper"].groupby("value", sort=False):
         med = float(g.sigma_p_over_sigma_c.median())
         lines.append(f"| {name} | {med:.3g} | {ref.reindex(g.disk).median():.3g} | {'yes' if 0.4 <= med <= 1.2 else 'no'} |")
-    lines.append("")
 else:
-    lines += ["The paper's solver regime is measured by `snakemake -c2 workprecision`; rerun the summary after it.", ""]
-# The reading: the config's choice of the model's open factors, and what the readings study
-# (results/readings.md, reduced sizes) measures for it and for the reading closest to the paper.
-mine = dict(bond_law=cfg.p_bond_law, pole=cfg.tess_pole, platen_friction=float(cfg.p_platen_friction),
-            regime="spring" if cfg.p_loading == "spring" else None)
-lines += [
-    "## The reading",
-    "",
-    f"These figures use bond law **{mine['bond_law']}**, pole **{mine['pole']}**, platen friction "
-    f"**{mine['platen_friction']:g}** and {'the converged spring loading' if mine['regime'] else 'imposed velocity'} "
-    "(config/config.yaml argues each).",
-]
-rd_path = snakemake.params.readings
-caveats = snakemake.params.caveats
-
-
-def why_not(r):
-    """The one-line reasons a reading is not the config's: one per factor where the two differ,
-    from config readings.caveats ("<factor>=<level>": reason)."""
-    out = []
-    for f in ("bond_law", "pole", "platen_friction", "regime"):
-        level, ours = r[f], mine[f] if f != "regime" else (mine["regime"] or "")
-        if f == "platen_friction":
-            same = bool(np.isclose(float(level), float(ours)))
-            text = next((v for k, v in caveats.items() if k.startswith(f + "=")
-                         and np.isclose(float(k.split("=", 1)[1]), float(level))), None)
-            level = f"{float(level):g}"
-        else:
-            same = level == ours
-            text = caveats.get(f"{f}={level}")
-        if not same:
-            out.append(f"{f} {level}: {text or 'no reason recorded (config readings.caveats)'}")
-    return "; ".join(out) if out else "the config's reading"
-
-
-if os.path.exists(rd_path) and os.path.getsize(rd_path) > 0:
-    rd = pd.read_csv(rd_path)
-    is_mine = ((rd.bond_law == mine["bond_law"]) & (rd.pole == mine["pole"])
-               & np.isclose(rd.platen_friction, mine["platen_friction"]) & (rd.regime == mine["regime"]))
-    lines += [
-        "The readings study (results/readings.md, reduced disks) measures the same numbers for every "
-        "reading; the closest to the paper is the one with the smallest |log(ours/paper)|, and the "
-        "last column says, factor by factor, why it is not the config's reading (config/config.yaml, "
-        "readings.caveats).",
-        "",
-        "| quantity | paper | this reading (readings study) | closest reading | its value | why it is not the config's reading |",
-        "|---|---|---|---|---|---|",
-    ]
-    for q in ["sp_mu0", "sp_mu1", "mu_ratio", "m_lam0", "m_lam0.8", "b_lam0.8"]:
-        g = rd[(rd.quantity == q) & np.isfinite(rd.value) & (rd.value > 0)]
-        if not len(g):
-            continue
-        paper = float(g.paper.iloc[0])
-        own = g[is_mine.loc[g.index] & (g.stage == "headline")]
-        if not len(own):
-            own = g[is_mine.loc[g.index]]
-        best = g.loc[(np.log(g.value / paper)).abs().idxmin()]
-        fmt = lambda r: f"{r.value:.3g}" + (f" [{r.lo:.3g}, {r.hi:.3g}]" if np.isfinite(r.lo) else "")  # noqa: E731
-        lines.append(f"| {q} | {paper:g} | {fmt(own.iloc[0]) if len(own) else '–'} | {figlib.md_cell(best.reading)} ({best.stage}) | "
-                     f"{fmt(best)} | {why_not(best)} |")
-else:
-    lines += ["", "The other readings are measured by `snakemake -c2 readings`; rerun the summary after it."]
+    lines += ["The paper's solver regime is measured by `snakemake -c2 workprecision`; rerun the summary after it."]
 
 # Fig 7's m at every lambda and Fig 9's exponents, each with its bootstrap interval
 lines += ["", "## Fig 7: the Weibull modulus m(λ)", "",
@@ -196,7 +250,8 @@ for fig, lv in snakemake.params.levers.items():
         lines.append(f"- {fig}: lever {lv['crush']}{where}, adopted after its validation "
                      f"(results/levers.md, results/tables/lever_{fig}.csv).")
     else:
-        lines.append(f"- {fig}: the config's crush settings; its lever {lv['crush']} is not adopted.")
+        lines.append(f"- {fig}: the config's crush settings; its lever {lv['crush']} is not adopted "
+                     f"(its validation: results/levers.md, results/tables/lever_{fig}.csv).")
 if snakemake.params.fig7_nv is not None:
     lines.append(f"- fig7: n_v = {snakemake.params.fig7_nv}, as the paper's text describes the series; "
                  "its caption gives 500 for panel (a).")
