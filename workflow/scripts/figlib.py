@@ -162,6 +162,19 @@ def power_law(groups, ci=0.95, n_boot=2000, seed=0):
     return dict(b=b, A=A, b_lo=lo, b_hi=hi, points=len(groups))
 
 
+def ratio_of_means(x, y, ci=0.95, n_boot=2000, seed=0):
+    """mean(y) / mean(x) of paired samples, with a bootstrap interval resampling the pairs;
+    (nan, nan, nan) for fewer than two pairs."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if len(x) < 2:
+        return np.nan, np.nan, np.nan
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(x), (n_boot, len(x)))
+    boots = y[idx].mean(axis=1) / x[idx].mean(axis=1)
+    lo, hi = np.quantile(boots, [(1 - ci) / 2, (1 + ci) / 2])
+    return float(y.mean() / x.mean()), float(lo), float(hi)
+
+
 def mean_ci(y, ci=0.95):
     y = np.asarray(y, float)
     if len(y) < 2:

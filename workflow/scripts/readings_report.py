@@ -79,14 +79,7 @@ def fig6_rows(g, stage):
         both = a.index.intersection(b.index)
         a, b = a.loc[both], b.loc[both]
         keep = (a.ok & b.ok).to_numpy()
-        x, y = a.sp.to_numpy()[keep], b.sp.to_numpy()[keep]
-        ratio, lo, hi = np.nan, np.nan, np.nan
-        if len(x) >= 2:
-            ratio = y.mean() / x.mean()
-            rng = np.random.default_rng(seed)
-            idx = rng.integers(0, len(x), (n_boot, len(x)))
-            boots = y[idx].mean(axis=1) / x[idx].mean(axis=1)
-            lo, hi = np.quantile(boots, [(1 - ci) / 2, (1 + ci) / 2])
+        ratio, lo, hi = figlib.ratio_of_means(a.sp.to_numpy()[keep], b.sp.to_numpy()[keep], ci, n_boot, seed)
         add(g, stage, "mu_ratio", ratio, lo, hi, len(both), int(keep.sum()),
             "disks fractured at both mu_s" + (f"; {int((~keep).sum())} left out" if (~keep).any() else ""))
 

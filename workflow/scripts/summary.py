@@ -84,20 +84,15 @@ def readings_of(q):
 
 def paired_ratio(df, mu_hi, mu_lo):
     """<sigma_p>(mu_hi) / <sigma_p>(mu_lo) over the disks that failed at both (paired by sample),
-    with a bootstrap interval of the disks; and how many disks it is over."""
+    with a bootstrap interval of the disks; and how many disks it is over, of how many."""
     a = df[np.isclose(df.mu_s_set, mu_lo)].set_index("sample")
     b = df[np.isclose(df.mu_s_set, mu_hi)].set_index("sample")
     both = a.index.intersection(b.index)
     keep = (figlib.failed(a.loc[both]) & figlib.failed(b.loc[both])).to_numpy()
-    x = a.loc[both].sigma_p_over_sigma_c.to_numpy()[keep]
-    y = b.loc[both].sigma_p_over_sigma_c.to_numpy()[keep]
-    if len(x) < 2:
-        return np.nan, np.nan, np.nan, len(x), len(both)
-    rng = np.random.default_rng(snakemake.params.stats["seed"])
-    idx = rng.integers(0, len(x), (snakemake.params.stats["n_boot"], len(x)))
-    boots = y[idx].mean(axis=1) / x[idx].mean(axis=1)
-    lo, hi = np.quantile(boots, [(1 - ci) / 2, (1 + ci) / 2])
-    return float(y.mean() / x.mean()), float(lo), float(hi), len(x), len(both)
+    st = snakemake.params.stats
+    r = figlib.ratio_of_means(a.loc[both].sigma_p_over_sigma_c.to_numpy()[keep],
+                              b.loc[both].sigma_p_over_sigma_c.to_numpy()[keep], ci, st["n_boot"], st["seed"])
+    return (*r, int(keep.sum()), len(both))
 
 
 rows = []
