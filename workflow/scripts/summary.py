@@ -45,22 +45,22 @@ def caveat(f, level):
     return caveats.get(f"{f}={level}")
 
 
+def differing(r):
+    """(factor, its level as printed) for each factor in which reading ``r`` differs from the config's."""
+    return [(f, f"{float(r[f]):g}" if f == "platen_friction" else r[f]) for f in FACTORS if not same_level(f, r[f])]
+
+
 def reading_label(r):
     """A reading by the factors in which it differs from the config's, e.g. ``point, regime
     lmgc90_v2e-8 (screen)``; the stage of the readings study in brackets."""
-    diff = [f"{f} {float(r[f]):g}" if f == "platen_friction" else (r[f] if f == "bond_law" else f"{f} {r[f]}")
-            for f in FACTORS if not same_level(f, r[f])]
+    diff = [level if f == "bond_law" else f"{f} {level}" for f, level in differing(r)]
     return f"{', '.join(diff) if diff else 'the config’s reading'} ({r.stage})"
 
 
 def why_not(r):
     """The one-line reasons a reading is not the config's: one per factor where the two differ,
     from config readings.caveats ("<factor>=<level>": reason)."""
-    out = []
-    for f in FACTORS:
-        if not same_level(f, r[f]):
-            level = f"{float(r[f]):g}" if f == "platen_friction" else r[f]
-            out.append(f"{f} {level}: {caveat(f, r[f]) or 'no reason recorded (config readings.caveats)'}")
+    out = [f"{f} {level}: {caveat(f, r[f]) or 'no reason recorded (config readings.caveats)'}" for f, level in differing(r)]
     return "; ".join(out) if out else "the config's reading"
 
 
