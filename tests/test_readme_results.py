@@ -3,10 +3,10 @@ committed figure table (`results/tables/figN.csv`) to the digits the README prin
 paper value is the one the figures draw (`figlib.PAPER`).
 
 A number printed with k decimals must lie within half a unit of its k-th decimal of the table's
-value; a figure table that is not committed yet (a figure still being computed) skips its test.
-The tables are read from git's index when this is a git checkout, so that a smoke run, which
-writes its own tables over the committed ones, does not count; stage a new run's tables to test
-the README against them.
+value. The headline table is `results/summary.md`'s, cell for cell. The tables and the summary
+are read from git's index when this is a git checkout, so that a smoke run, which writes its own
+over the committed ones, does not count; stage a new run's results to test the README against
+them.
 """
 import io
 import re
@@ -46,16 +46,17 @@ def assert_printed(cell, *values):
             f"README cell {cell!r} prints {printed}, the table holds {true:.6g}")
 
 
-def table(fig):
-    rel = f"results/tables/{fig}.csv"
+def committed(rel):
+    """The text of ``rel`` as committed: from git's index in a git checkout, else from the copy."""
     if shutil.which("git") and (ROOT / ".git").exists():
         staged = subprocess.run(["git", "show", f":{rel}"], cwd=ROOT, capture_output=True, text=True)
-        if staged.returncode != 0:
-            pytest.skip(f"{rel} is not committed yet")
-        return pd.read_csv(io.StringIO(staged.stdout))
-    if not (ROOT / rel).exists():
-        pytest.skip(f"{rel} is not in this copy")
-    return pd.read_csv(ROOT / rel)
+        assert staged.returncode == 0, f"{rel} is not committed"
+        return staged.stdout
+    return (ROOT / rel).read_text()
+
+
+def table(fig):
+    return pd.read_csv(io.StringIO(committed(f"results/tables/{fig}.csv")))
 
 
 def ours_beside_the_paper(header, *paper):
@@ -105,3 +106,15 @@ def test_assert_printed_catches_a_stale_number():
     with pytest.raises(AssertionError):
         assert_printed("14.6 [11.7]", 14.6, 11.7, 17.5)
     assert numbers("−0.010") == [(-0.01, 3)]
+
+
+def test_headline_table_is_the_committed_summarys():
+    """The README's headline table shows every headline number of `results/summary.md`, in its
+    order, with the summary's cells: the paper's value, ours with its interval, the closest reading
+    of the readings study and its value."""
+    summary = {r[0]: r for r in md_table_rows(committed("results/summary.md"), "| quantity | paper | ours |")}
+    readme = md_table_rows(README, "| quantity | paper | ours, 95 % interval |")
+    assert [r[0] for r in readme] == list(summary)
+    for r in readme:
+        s = summary[r[0]]
+        assert r[1:] == [s[1], s[2], s[5], s[6]], f"README row {r[0]!r} is not the summary's"
