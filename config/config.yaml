@@ -141,7 +141,7 @@ fig9:
   crush: {mu_s: 0.3, sigma_c: 1.0e+7}
   # Not adopted: on all 11 disks of each (d, d0, lambda) it moves the exponents b by at most 0.04
   # of their half-intervals but four of the 24 means by more than 1 % (-2.77 % at lambda 0,
-  # n_v 251; -1.01 to -1.18 % at three others; results/tables/lever_fig9.csv), at 0.31-0.74x
+  # n_v 251; -1.01 to -1.18 % at three others; results/tables/lever_fig9.csv), at 0.28-0.68x
   # the CPU. Fig 9 keeps the crush settings above.
   lever:   # see fig6.lever; validated on all 11 disks of each (d, d0, lambda)
     crush: {tol: 3.0e-7, max_sweeps: 10000}
