@@ -4,7 +4,7 @@ The cluster is started by tests/slurm/start-cluster.sh (slurmctld, slurmd, munge
 local MariaDB; .ci/run starts and stops it). Without a cluster these tests fail when CI=true and
 skip otherwise. Each run works in a temporary copy of the project with its own between-workflow
 cache, so every simulation really runs as a SLURM job; the copy holds the committed files of results/
-as a clone does:
+as a fresh clone does, older than the scripts that make them:
 
 - the smoke chain, `snakemake --workflow-profile profiles/slurm --configfile config/smoke.yaml`,
   with the account and partition of the local cluster given the profile's way (its
@@ -77,16 +77,26 @@ def cluster():
 
 
 def copy_clone(dest):
-    """The project as a clone holds it: the workflow and engine (conftest.copy_project) and the files of
-    results/ under version control. The summary reads one of them when present (the readings study's
-    table, results/tables/readings.csv), so a copy without them writes another summary.md."""
+    """The project as a fresh clone holds it: the workflow and engine (conftest.copy_project) and the
+    committed files of results/ (git's index, not the working copies, which a smoke run overwrites).
+    The summary reads one of them when present (the readings study's table,
+    results/tables/readings.csv), so a copy without them writes another summary.md. A checkout writes
+    results/ before workflow/, so there the committed figures, tables and summary are older than the
+    scripts that make them and the chain recomputes them; here they are given an mtime older than
+    every file of the project to the same end (copied with their own, the chain's committed targets
+    would look up to date and it would have nothing to do)."""
     copy_project(dest)
+    oldest = min(f.stat().st_mtime for f in dest.rglob("*") if f.is_file())
     p = subprocess.run(["git", "-C", str(REPO), "ls-files", "results"], capture_output=True, text=True)
-    tracked = p.stdout.split() if p.returncode == 0 else [
-        str(f.relative_to(REPO)) for f in (REPO / "results/tables").glob("readings.csv")]
-    for name in tracked:
+    if p.returncode == 0:
+        tracked = {name: subprocess.run(["git", "-C", str(REPO), "show", f":{name}"], capture_output=True,
+                                        check=True).stdout for name in p.stdout.split()}
+    else:
+        tracked = {str(f.relative_to(REPO)): f.read_bytes() for f in (REPO / "results/tables").glob("readings.csv")}
+    for name, data in tracked.items():
         (dest / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(REPO / name, dest / name)
+        (dest / name).write_bytes(data)
+        os.utime(dest / name, (oldest - 60, oldest - 60))
 
 
 def profile_resources():
