@@ -1,6 +1,7 @@
 """Helpers shared by the test files."""
 import re
 import shutil
+import subprocess
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -15,6 +16,16 @@ def copy_project(dest):
             shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("*.pyc"))
         else:
             shutil.copy2(src, dest / name)
+
+
+def committed(rel):
+    """The bytes of ``rel`` (a path under the project) as committed: from git's index in a git
+    checkout, so that a run that writes over the committed file does not count; else the copy's."""
+    if shutil.which("git") and (REPO / ".git").exists():
+        staged = subprocess.run(["git", "show", f":{rel}"], cwd=REPO, capture_output=True)
+        assert staged.returncode == 0, f"{rel} is not committed"
+        return staged.stdout
+    return (REPO / rel).read_bytes()
 
 
 def md_table_rows(text, header):

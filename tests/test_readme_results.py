@@ -10,15 +10,13 @@ them.
 """
 import io
 import re
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from conftest import md_table_rows
+from conftest import committed, md_table_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
@@ -46,17 +44,8 @@ def assert_printed(cell, *values):
             f"README cell {cell!r} prints {printed}, the table holds {true:.6g}")
 
 
-def committed(rel):
-    """The text of ``rel`` as committed: from git's index in a git checkout, else from the copy."""
-    if shutil.which("git") and (ROOT / ".git").exists():
-        staged = subprocess.run(["git", "show", f":{rel}"], cwd=ROOT, capture_output=True, text=True)
-        assert staged.returncode == 0, f"{rel} is not committed"
-        return staged.stdout
-    return (ROOT / rel).read_text()
-
-
 def table(fig):
-    return pd.read_csv(io.StringIO(committed(f"results/tables/{fig}.csv")))
+    return pd.read_csv(io.BytesIO(committed(f"results/tables/{fig}.csv")))
 
 
 def ours_beside_the_paper(header, *paper):
@@ -112,7 +101,7 @@ def test_headline_table_is_the_committed_summarys():
     """The README's headline table shows every headline number of `results/summary.md`, in its
     order, with the summary's cells: the paper's value, ours with its interval, the closest reading
     of the readings study and its value."""
-    summary = {r[0]: r for r in md_table_rows(committed("results/summary.md"), "| quantity | paper | ours |")}
+    summary = {r[0]: r for r in md_table_rows(committed("results/summary.md").decode(), "| quantity | paper | ours |")}
     readme = md_table_rows(README, "| quantity | paper | ours, 95 % interval |")
     assert [r[0] for r in readme] == list(summary)
     for r in readme:

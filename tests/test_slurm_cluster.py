@@ -31,7 +31,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import copy_project
+from conftest import committed, copy_project
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = ["--configfile", "config/smoke.yaml"]
@@ -89,8 +89,7 @@ def copy_clone(dest):
     oldest = min(f.stat().st_mtime for f in dest.rglob("*") if f.is_file())
     p = subprocess.run(["git", "-C", str(REPO), "ls-files", "results"], capture_output=True, text=True)
     if p.returncode == 0:
-        tracked = {name: subprocess.run(["git", "-C", str(REPO), "show", f":{name}"], capture_output=True,
-                                        check=True).stdout for name in p.stdout.split()}
+        tracked = {name: committed(name) for name in p.stdout.split()}
     else:
         tracked = {str(f.relative_to(REPO)): f.read_bytes() for f in (REPO / "results/tables").glob("readings.csv")}
     for name, data in tracked.items():
